@@ -1,0 +1,59 @@
+"""The one place where pwmrect compiles code with numba.
+
+Every hot kernel in pwmrect is decorated with :func:`jit`, which is ``numba.njit(cache=True)``
+with a cache directory of our own. Numba's on-disk cache is keyed by the source file of the
+decorated function only, so a kernel that calls functions from other modules can be served
+stale machine code after one of those modules changed. We therefore key the cache directory
+by a hash of every source file of the package: any change to any kernel invalidates all of
+them, and the cache never lands inside ``site-packages`` (which may be read-only).
+
+The directory is ``$PWMRECT_CACHE_DIR`` if set, else ``~/.cache/pwmrect/numba-<hash>``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numba
+from numba.core import config as _numba_config
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for path in sorted(_PACKAGE_DIR.rglob("*.py")):
+        digest.update(path.relative_to(_PACKAGE_DIR).as_posix().encode())
+        digest.update(path.read_bytes())
+    digest.update(numba.__version__.encode())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Directory holding pwmrect's compiled kernels for this exact source tree."""
+    root = os.environ.get("PWMRECT_CACHE_DIR")
+    base = Path(root) if root else Path.home() / ".cache" / "pwmrect"
+    return base / f"numba-{_source_hash()}"
+
+
+_CACHE_DIR = cache_dir()
+
+
+def jit(func: _F) -> _F:
+    """Compile ``func`` in nopython mode with an on-disk cache keyed by the package source."""
+    previous = _numba_config.CACHE_DIR
+    try:
+        _CACHE_DIR.mkdir(parents=True, exist_ok=True)
+        _numba_config.CACHE_DIR = str(_CACHE_DIR)
+        compiled = numba.njit(cache=True, fastmath=False)(func)
+    except OSError:  # no writable home: compile without a disk cache
+        compiled = numba.njit(cache=False)(func)
+    finally:
+        _numba_config.CACHE_DIR = previous
+    return compiled  # type: ignore[no-any-return]

@@ -1,0 +1,75 @@
+"""Controllers by scenario name: ``[controller] kind = "...", mode = "paper" | "practical"``.
+
+Each factory takes the controller's TOML table (with ``kind`` and ``mode`` removed) and the
+plant parameters, refuses unknown keys via :func:`take`, and returns a :class:`Controller`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import NotImplementedYet, ParameterError
+from ..params import PlantParams
+from .base import Controller
+from .open_loop import OpenLoop
+
+Factory = Callable[[dict[str, Any], PlantParams], Controller]
+
+
+def take(table: dict[str, Any], allowed: dict[str, Any], prefix: str = "controller") -> dict[str, Any]:
+    """Merge ``table`` over the defaults ``allowed``; refuse any key not in ``allowed``."""
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ParameterError(
+            f"{prefix}.{unknown[0]}", f"unknown key; allowed keys are {sorted(allowed)}"
+        )
+    merged = dict(allowed)
+    merged.update(table)
+    return merged
+
+
+def _open_loop(table: dict[str, Any], plant: PlantParams) -> Controller:
+    cfg = take(table, {"modulation_index": None, "angle_deg": None})
+    for key in ("modulation_index", "angle_deg"):
+        if cfg[key] is None:
+            raise ParameterError(f"controller.{key}", "required for kind = 'open-loop'")
+    return OpenLoop(cfg["modulation_index"], cfg["angle_deg"])
+
+
+def _not_yet(kind: str, mode: str) -> Factory:
+    def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
+        raise NotImplementedYet(f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet")
+
+    return factory
+
+
+#: (kind, mode) -> factory. ``mode`` is ignored by kinds that have a single form (open-loop).
+FACTORIES: dict[tuple[str, str], Factory] = {
+    ("open-loop", "any"): _open_loop,
+    ("bsc", "paper"): _not_yet("bsc", "paper"),
+    ("adaptive-bsc", "paper"): _not_yet("adaptive-bsc", "paper"),
+    ("bsc", "practical"): _not_yet("bsc", "practical"),
+    ("adaptive-bsc", "practical"): _not_yet("adaptive-bsc", "practical"),
+    ("load-identifying-bsc", "practical"): _not_yet("load-identifying-bsc", "practical"),
+}
+
+
+def build_controller(table: dict[str, Any], plant: PlantParams) -> Controller:
+    """Build the controller described by a scenario's ``[controller]`` table."""
+    table = dict(table)
+    kind = table.pop("kind", None)
+    mode = table.pop("mode", "any")
+    if kind is None:
+        raise ParameterError("controller.kind", f"required; one of {kinds()}")
+    key = (kind, "any") if (kind, "any") in FACTORIES else (kind, mode)
+    if key not in FACTORIES:
+        modes = sorted(m for k, m in FACTORIES if k == kind)
+        if modes:
+            raise ParameterError("controller.mode", f"{mode!r} not available for {kind!r}; use {modes}")
+        raise ParameterError("controller.kind", f"unknown kind {kind!r}; one of {kinds()}")
+    return FACTORIES[key](table, plant)
+
+
+def kinds() -> list[str]:
+    return sorted({k for k, _ in FACTORIES})

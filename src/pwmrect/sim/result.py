@@ -1,0 +1,145 @@
+"""The result of a simulation: arrays at the sampling instants plus metadata.
+
+Metrics (:mod:`pwmrect.metrics`) and figures (:mod:`pwmrect.plots`) only read a Result.
+Powers are physical three-phase powers in the grid-oriented amplitude-invariant frame:
+``p = 1.5 (e_d i_d + e_q i_q)`` [W], ``q = 1.5 (e_q i_d - e_d i_q)`` [var].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+FloatArray = NDArray[np.float64]
+
+#: trace columns always present, in order
+TRACE_COLUMNS = ("t", "v_dc", "v_dc_ref", "p", "q", "q_ref", "r_load", "i_d", "i_q", "d_d", "d_q")
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Simulated trace at the sampling instants ``t_k = k Ts``, k = 0..N.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time [s].
+    i_d, i_q : ndarray
+        dq currents [A] (grid-oriented, amplitude-invariant).
+    v_dc : ndarray
+        DC voltage [V].
+    v_dc_ref, q_ref : ndarray
+        Raw references [V], [var].
+    e_d, e_q : ndarray
+        Grid voltage in the synchronous frame [V].
+    omega : ndarray
+        Grid angular frequency [rad/s].
+    r_load : ndarray
+        Load resistance in force [ohm].
+    d_d, d_q : ndarray
+        Duty ratios applied over ``[t_k, t_{k+1})`` (after the modulator limit and delay).
+    d_d_command, d_q_command : ndarray
+        Duty ratios the controller asked for.
+    saturated : ndarray of bool
+        Sample clipped by the modulator's linear-range limit.
+    internals : dict of str to ndarray
+        Controller internals (e.g. ``r_est`` [ohm]).
+    metadata : dict
+        Version, parameters, scenario, controller, options.
+    waveforms : dict of str to ndarray, optional
+        Fine-step waveforms of the switching plant (only when requested).
+    """
+
+    t: FloatArray
+    i_d: FloatArray
+    i_q: FloatArray
+    v_dc: FloatArray
+    v_dc_ref: FloatArray
+    q_ref: FloatArray
+    e_d: FloatArray
+    e_q: FloatArray
+    omega: FloatArray
+    r_load: FloatArray
+    d_d: FloatArray
+    d_q: FloatArray
+    d_d_command: FloatArray
+    d_q_command: FloatArray
+    saturated: NDArray[np.bool_]
+    internals: dict[str, FloatArray] = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
+    waveforms: dict[str, FloatArray] | None = None
+
+    @property
+    def p(self) -> FloatArray:
+        """Physical active power drawn from the grid ``1.5 (e_d i_d + e_q i_q)`` [W]."""
+        return 1.5 * (self.e_d * self.i_d + self.e_q * self.i_q)
+
+    @property
+    def q(self) -> FloatArray:
+        """Physical reactive power ``1.5 (e_q i_d - e_d i_q)`` [var]."""
+        return 1.5 * (self.e_q * self.i_d - self.e_d * self.i_q)
+
+    @property
+    def current_magnitude(self) -> FloatArray:
+        """Peak phase current ``|i_dq|`` [A] (amplitude-invariant)."""
+        return np.hypot(self.i_d, self.i_q)
+
+    @property
+    def duty_magnitude(self) -> FloatArray:
+        """``|d_dq|`` of the commanded duty [-] (SVPWM linear limit 1/sqrt(3))."""
+        return np.hypot(self.d_d_command, self.d_q_command)
+
+    @property
+    def ts(self) -> float:
+        return float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
+
+    @property
+    def saturated_count(self) -> int:
+        """Number of samples clipped by the modulator limit."""
+        return int(np.count_nonzero(self.saturated))
+
+    def columns(self) -> dict[str, FloatArray]:
+        """The trace as ordered columns (``TRACE_COLUMNS`` then internals)."""
+        cols: dict[str, FloatArray] = {
+            "t": self.t,
+            "v_dc": self.v_dc,
+            "v_dc_ref": self.v_dc_ref,
+            "p": self.p,
+            "q": self.q,
+            "q_ref": self.q_ref,
+            "r_load": self.r_load,
+            "i_d": self.i_d,
+            "i_q": self.i_q,
+            "d_d": self.d_d,
+            "d_q": self.d_q,
+        }
+        for name, values in self.internals.items():
+            cols[name] = values
+        return cols
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The trace as a DataFrame indexed by nothing (``t`` is a column)."""
+        import pandas as pd
+
+        df = pd.DataFrame(self.columns())
+        df.attrs.update(self.metadata)
+        return df
+
+    def window(self, t0: float, t1: float) -> slice:
+        """Index slice of the samples with ``t0 <= t <= t1``."""
+        i0 = int(np.searchsorted(self.t, t0 - 1e-12, side="left"))
+        i1 = int(np.searchsorted(self.t, t1 + 1e-12, side="right"))
+        return slice(i0, i1)
+
+    def plot(self, title: str | None = None) -> Figure:
+        """Overview figure (v_dc, Q, currents, duty); see :mod:`pwmrect.plots`."""
+        from ..plots.overview import overview
+
+        return overview(self, title=title)

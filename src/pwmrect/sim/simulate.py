@@ -1,0 +1,222 @@
+"""Python entry point around the compiled loop: build arrays, run, wrap into a Result."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..control.base import Controller
+from ..control.layout import N_OUT
+from ..errors import NotImplementedYet, SimulationDiverged
+from ..modulation.limits import ModulationKind
+from ..params import PlantParams
+from ..plant import averaged, paper, switching
+from ..plant.kinds import PlantKind
+from . import loop
+from .options import Environment, InitialState, References, SimOptions
+from .result import Result
+
+
+class SaturationWarning(UserWarning):
+    """The modulator clipped the commanded duty at one or more samples."""
+
+
+def _plant_setup(
+    model: str, params: PlantParams, initial: InitialState, switching_options: Any
+) -> tuple[int, np.ndarray, np.ndarray, tuple[str, ...]]:
+    v0 = params.grid.boost_minimum if initial.v_dc is None else initial.v_dc
+    e_d = params.grid.e_d
+    if model == "averaged":
+        return (
+            PlantKind.AVERAGED,
+            averaged.parameter_vector(params),
+            np.array([initial.i_d, initial.i_q, v0]),
+            averaged.STATE_NAMES,
+        )
+    if model == "paper":
+        return (
+            PlantKind.PAPER,
+            paper.parameter_vector(params),
+            np.array(paper.state_from_physical(initial.i_d, initial.i_q, v0, e_d)),
+            ("v_dc", "p_paper", "q_paper"),
+        )
+    if not hasattr(switching, "parameter_vector"):
+        raise NotImplementedYet("sim.model: the switching plant is not implemented yet")
+    p_sw, x_sw = switching.setup(params, initial, v0, switching_options)  # type: ignore[attr-defined]
+    return PlantKind.SWITCHING, p_sw, x_sw, switching.STATE_NAMES
+
+
+def simulate(
+    params: PlantParams,
+    controller: Controller,
+    references: References,
+    options: SimOptions,
+    environment: Environment | None = None,
+    initial: InitialState | None = None,
+    *,
+    switching_options: Any = None,
+    metadata: dict[str, Any] | None = None,
+) -> Result:
+    """Simulate ``controller`` on the plant ``options.model`` and return the trace.
+
+    Parameters
+    ----------
+    params : PlantParams
+        Hardware (nominal load is used when ``environment`` is None).
+    controller : Controller
+        Reset before the run; its state after the run is left in ``controller.state``.
+    references : References
+        Raw v_dc* [V] and Q* [var] step profiles.
+    options : SimOptions
+        Duration, sampling period, integrator, model, modulator, delay.
+    environment : Environment, optional
+        Load resistance and grid steps; defaults to the nominal load and grid.
+    initial : InitialState, optional
+        Defaults to zero currents and the diode-bridge precharge sqrt(3) E.
+    switching_options : optional
+        Options of the switching plant (carrier, dead time...), see
+        :mod:`pwmrect.plant.switching`.
+    metadata : dict, optional
+        Extra metadata kept in the result (e.g. the scenario).
+
+    Raises
+    ------
+    SimulationDiverged
+        When a state becomes non-finite, exceeds 1e12 in magnitude, or v_dc <= 0.
+    """
+    environment = environment or Environment(
+        load_resistance=_constant(params.load.resistance, "load.resistance")
+    )
+    initial = initial or InitialState()
+    n = options.n_samples
+    ts = options.ts
+    kind, p_plant, x0, state_names = _plant_setup(
+        options.model, params, initial, switching_options
+    )
+
+    ref = np.empty((n + 1, 2))
+    ref[:, 0] = references.v_dc.sample(n, ts)
+    ref[:, 1] = references.q.sample(n, ts)
+    e_amp = (
+        environment.grid_voltage_peak.sample(n, ts)
+        if environment.grid_voltage_peak is not None
+        else np.full(n + 1, params.grid.voltage_peak)
+    )
+    freq = (
+        environment.grid_frequency.sample(n, ts)
+        if environment.grid_frequency is not None
+        else np.full(n + 1, params.grid.frequency)
+    )
+    omega = 2.0 * math.pi * freq
+    r_load = environment.load_resistance.sample(n, ts)
+    g_load = 1.0 / r_load
+
+    controller.reset()
+    out_meas = np.empty((n + 1, 3))
+    out_ctrl = np.empty((n + 1, N_OUT))
+    out_duty = np.empty((n + 1, 2))
+    out_sat = np.zeros(n + 1, dtype=np.bool_)
+    fine, fine_count = _fine_buffers(kind, switching_options, n, ts)
+    mod_kind = int(ModulationKind.from_name(options.modulation))
+    status, k_fail, i_fail = loop.run_loop(
+        int(kind),
+        p_plant,
+        x0,
+        int(controller.kind),
+        controller.parameter_vector(),
+        controller.state,
+        ref,
+        e_amp,
+        omega,
+        g_load,
+        ts,
+        options.substeps,
+        loop.EULER if options.integrator == "euler" else loop.RK4,
+        mod_kind,
+        options.computational_delay,
+        out_meas,
+        out_ctrl,
+        out_duty,
+        out_sat,
+        fine,
+        fine_count,
+    )
+    if status == loop.DIVERGED:
+        t_fail = k_fail * ts
+        name = state_names[i_fail]
+        value = float(out_meas[min(k_fail, n), 2]) if name == "v_dc" else math.nan
+        raise SimulationDiverged(t_fail, name, value)
+
+    t = np.arange(n + 1) * ts
+    internals = {
+        name: out_ctrl[:, 2 + j].copy() for j, name in enumerate(controller.internal_names)
+    }
+    meta: dict[str, Any] = {
+        "pwmrect_version": __version__,
+        "plant": _params_dict(params),
+        "options": asdict(options),
+        "controller": controller.describe(),
+        "saturated_samples": int(np.count_nonzero(out_sat)),
+    }
+    if metadata:
+        meta.update(metadata)
+    waveforms = None
+    if kind == PlantKind.SWITCHING and hasattr(switching, "waveforms_from_buffer"):
+        waveforms = switching.waveforms_from_buffer(fine, fine_count)  # type: ignore[attr-defined]
+    result = Result(
+        t=t,
+        i_d=out_meas[:, 0].copy(),
+        i_q=out_meas[:, 1].copy(),
+        v_dc=out_meas[:, 2].copy(),
+        v_dc_ref=ref[:, 0].copy(),
+        q_ref=ref[:, 1].copy(),
+        e_d=e_amp,
+        e_q=np.zeros(n + 1),
+        omega=omega,
+        r_load=r_load,
+        d_d=out_duty[:, 0].copy(),
+        d_q=out_duty[:, 1].copy(),
+        d_d_command=out_ctrl[:, 0].copy(),
+        d_q_command=out_ctrl[:, 1].copy(),
+        saturated=out_sat,
+        internals=internals,
+        metadata=meta,
+        waveforms=waveforms,
+    )
+    if result.saturated_count:
+        warnings.warn(
+            f"modulator limit ({options.modulation}) clipped the duty at "
+            f"{result.saturated_count} of {n + 1} samples",
+            SaturationWarning,
+            stacklevel=2,
+        )
+    return result
+
+
+def _constant(value: float, name: str):  # type: ignore[no-untyped-def]
+    from .options import StepProfile
+
+    return StepProfile.constant(value, name)
+
+
+def _fine_buffers(
+    kind: int, switching_options: Any, n: int, ts: float
+) -> tuple[np.ndarray, np.ndarray]:
+    if kind == PlantKind.SWITCHING and hasattr(switching, "fine_buffer"):
+        return switching.fine_buffer(switching_options, n, ts)  # type: ignore[attr-defined,no-any-return]
+    return np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
+
+
+def _params_dict(params: PlantParams) -> dict[str, Any]:
+    return {
+        "grid": asdict(params.grid),
+        "filter": asdict(params.filter),
+        "dc_link": asdict(params.dc_link),
+        "load": asdict(params.load),
+        "rating": asdict(params.rating),
+    }
