@@ -7,7 +7,7 @@ writing its kernel (signature in :mod:`pwmrect.control.layout`) and one branch h
 from __future__ import annotations
 
 from .._jit import jit
-from . import open_loop
+from . import backstepping, open_loop, practical
 from .base import FloatArray
 
 
@@ -24,6 +24,16 @@ def controller_step(
     """Run the kernel of controller ``kind`` (see :class:`ControllerKind`)."""
     if kind == 0:
         open_loop.step(p, s, t, meas, ref, out)
+    elif kind == 1:
+        backstepping.paper_bsc_step(p, s, t, meas, ref, out)
+    elif kind == 2:
+        backstepping.paper_adaptive_step(p, s, t, meas, ref, out)
+    elif kind == 3:
+        practical.practical_bsc_step(p, s, t, meas, ref, out)
+    elif kind == 4:
+        practical.practical_adaptive_step(p, s, t, meas, ref, out)
+    elif kind == 5:
+        practical.load_identifying_step(p, s, t, meas, ref, out)
     else:
         out[0] = 0.0
         out[1] = 0.0
