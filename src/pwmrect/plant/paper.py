@@ -60,7 +60,7 @@ def vector_field(
     x_p, P, Q = x
     d_d, d_q, e_d, omega, g_load = u[0], u[1], u[2], u[4], u[5]
     L_s, r_s, C = p[0], p[1], p[2]
-    v_o = math.sqrt(x_p) if x_p > 0.0 else math.nan
+    v_o = math.sqrt(x_p) if x_p >= 0.0 else math.nan
     dx_p = -2.0 * g_load / C * x_p + 3.0 / C * P
     dP = -(r_s / L_s) * P - omega * Q + e_d / L_s - d_d * v_o / L_s
     dQ = omega * P + (r_s / L_s) * Q + d_q * v_o / L_s

@@ -120,7 +120,7 @@ def measure(
         i_d, i_q, v_dc = x[0], x[1], x[2]
     elif plant_kind == 1:
         # paper state (V_o^2, P, Q) with P = e_d i_d, Q = -e_d i_q (e_q = 0)
-        v_dc = math.sqrt(x[0]) if x[0] > 0.0 else math.nan
+        v_dc = math.sqrt(x[0]) if x[0] >= 0.0 else math.nan
         i_d = x[1] / e_d
         i_q = -x[2] / e_d
     else:
@@ -143,12 +143,15 @@ def measure(
 
 
 @jit
-def _bad_state(x: FloatArray, n: int, v_index: int) -> int:
-    """Index of the first state outside the physical domain, or -1."""
+def _bad_state(x: FloatArray, n: int, v_index: int, allow_zero: bool) -> int:
+    """Index of the first state outside the physical domain, or -1.
+
+    ``allow_zero``: the paper model (state V_o^2) may sit at V_o = 0 (the paper starts there).
+    """
     for i in range(n):
         if not math.isfinite(x[i]):
             return i
-    if x[v_index] <= 0.0:
+    if x[v_index] < 0.0 or (x[v_index] == 0.0 and not allow_zero):
         return v_index
     for i in range(n):
         if abs(x[i]) > STATE_BOUND:
@@ -265,7 +268,7 @@ def run_loop(
         theta += omega[k] * ts
         if theta > math.pi:
             theta -= 2.0 * math.pi
-        bad = _bad_state(x, nx, v_index)
+        bad = _bad_state(x, nx, v_index, plant_kind == 1)
         if bad >= 0:
             return DIVERGED, k + 1, bad
     return OK, n, -1

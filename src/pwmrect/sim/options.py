@@ -146,6 +146,9 @@ class Environment:
 class InitialState:
     """Physical initial state. ``v_dc = None`` means the diode-bridge precharge sqrt(3) E.
 
+    ``v_dc = 0`` is accepted only by the paper model (the paper starts from 0 V); the other
+    models refuse it in :func:`pwmrect.simulate`.
+
     Parameters
     ----------
     i_d, i_q : float
@@ -163,7 +166,7 @@ class InitialState:
             v = getattr(self, name)
             if not math.isfinite(v):
                 raise ParameterError(f"initial.{name}", f"must be finite, got {v}")
-        if self.v_dc is not None:
+        if self.v_dc is not None and self.v_dc != 0.0:
             check_positive("initial.v_dc", self.v_dc, "V")
 
 

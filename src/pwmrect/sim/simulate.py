@@ -12,7 +12,7 @@ import numpy as np
 from .. import __version__
 from ..control.base import Controller
 from ..control.layout import N_OUT
-from ..errors import NotImplementedYet, SimulationDiverged
+from ..errors import NotImplementedYet, ParameterError, SimulationDiverged
 from ..modulation.limits import ModulationKind
 from ..params import PlantParams
 from ..plant import averaged, paper, switching
@@ -30,6 +30,10 @@ def _plant_setup(
     model: str, params: PlantParams, initial: InitialState, switching_options: Any
 ) -> tuple[int, np.ndarray, np.ndarray, tuple[str, ...]]:
     v0 = params.grid.boost_minimum if initial.v_dc is None else initial.v_dc
+    if v0 == 0.0 and model != "paper":
+        raise ParameterError(
+            "initial.v_dc", f"must be > 0 [V] for model {model!r} (0 is accepted by 'paper' only)"
+        )
     e_d = params.grid.e_d
     if model == "averaged":
         return (
