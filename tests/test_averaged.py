@@ -10,7 +10,8 @@ Tiers
 
 Under open-loop modulation the model is ``dx/dt = A x + b`` with
 
-    A = [[-r/L, w, -d_d/L], [-w, -r/L, -d_q/L], [1.5 d_d/C, 1.5 d_q/C, -1/(R C)]],  b = (e_d/L, 0, 0)
+    A = [[-r/L, w, -d_d/L], [-w, -r/L, -d_q/L], [1.5 d_d/C, 1.5 d_q/C, -1/(R C)]],
+    b = (e_d/L, 0, 0),
 
 whose eigenvalues at the operating points below are about -8.2 +- 382j and -1.7 (200 ohm) or
 -3.2 (100 ohm) 1/s: the slowest mode has a time constant of about 0.6 s.
