@@ -37,6 +37,59 @@ def _open_loop(table: dict[str, Any], plant: PlantParams) -> Controller:
     return OpenLoop(cfg["modulation_index"], cfg["angle_deg"])
 
 
+_PAPER_GAINS = {"k_v": 500.0, "k_s": 500.0, "k_q": 0.2, "rho_p": 0.5, "rho_q": 0.5}
+
+
+def _paper_gains(cfg: dict[str, Any], gamma: float = 1e-3) -> Any:
+    from ..params import PaperGains
+
+    try:
+        return PaperGains(
+            k_v=cfg["k_v"],
+            k_s=cfg["k_s"],
+            k_q=cfg["k_q"],
+            rho_p=cfg["rho_p"],
+            rho_q=cfg["rho_q"],
+            gamma=cfg.get("gamma", gamma),
+        )
+    except ParameterError as exc:
+        raise exc.prefixed("controller") from None
+
+
+def _bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller:
+    """``kind = "bsc", mode = "paper"``: Table I gains by default (control/backstepping.py)."""
+    from .backstepping import PaperBacksteppingController
+
+    cfg = take(table, {**_PAPER_GAINS, "load_resistance": None, "v_floor": 1.0})
+    return PaperBacksteppingController(
+        plant, _paper_gains(cfg), load_resistance=cfg["load_resistance"], v_floor=cfg["v_floor"]
+    )
+
+
+def _adaptive_bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller:
+    """``kind = "adaptive-bsc", mode = "paper"``: Table I gains; ``adaptive_law`` is
+    "derived" (eq:adaprule) or "code" (section VI)."""
+    from .backstepping import PaperAdaptiveController
+
+    cfg = take(
+        table,
+        {
+            **_PAPER_GAINS,
+            "gamma": 1e-3,
+            "adaptive_law": "derived",
+            "initial_resistance": None,
+            "v_floor": 1.0,
+        },
+    )
+    return PaperAdaptiveController(
+        plant,
+        _paper_gains(cfg),
+        adaptive_law=cfg["adaptive_law"],
+        initial_resistance=cfg["initial_resistance"],
+        v_floor=cfg["v_floor"],
+    )
+
+
 def _not_yet(kind: str, mode: str) -> Factory:
     def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
         raise NotImplementedYet(f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet")
@@ -47,8 +100,8 @@ def _not_yet(kind: str, mode: str) -> Factory:
 #: (kind, mode) -> factory. ``mode`` is ignored by kinds that have a single form (open-loop).
 FACTORIES: dict[tuple[str, str], Factory] = {
     ("open-loop", "any"): _open_loop,
-    ("bsc", "paper"): _not_yet("bsc", "paper"),
-    ("adaptive-bsc", "paper"): _not_yet("adaptive-bsc", "paper"),
+    ("bsc", "paper"): _bsc_paper,
+    ("adaptive-bsc", "paper"): _adaptive_bsc_paper,
     ("bsc", "practical"): _not_yet("bsc", "practical"),
     ("adaptive-bsc", "practical"): _not_yet("adaptive-bsc", "practical"),
     ("load-identifying-bsc", "practical"): _not_yet("load-identifying-bsc", "practical"),
