@@ -1,0 +1,293 @@
+"""The ``pwmrect`` command line.
+
+Commands
+--------
+``pwmrect run SCENARIO --out DIR``
+    Simulate a scenario (a preset name or a ``.toml`` path) and write into DIR:
+    ``trace.csv`` (columns ``t, v_dc, v_dc_ref, p, q, q_ref, r_load, i_d, i_q, d_d, d_q``, then
+    ``r_est`` when the controller estimates the load, then any other controller internals in the
+    controller's order), ``metrics.json`` (summary, scenario, saturated samples, version) and
+    PNG figures.
+``pwmrect presets``
+    List the shipped scenario presets.
+``pwmrect reproduce [--out DIR]``
+    Reproduce the paper's figures and the comparison report (:mod:`pwmrect.reproduce`).
+``pwmrect validate [--out DIR] [--quick]``
+    Validate the switching model against ngspice (:mod:`pwmrect.validate.ngspice`).
+
+Bad input (missing file, malformed TOML, unknown key, out-of-range value, unwritable output
+directory, divergence, a capability not implemented yet) prints ONE line
+``error: <field>: <message>`` on stderr and exits with status 2; nothing is half-written in DIR.
+Warnings are printed as single ``warning: ...`` lines.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import tomllib
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, NoReturn
+
+import typer
+
+from . import __version__
+from .errors import NotImplementedYet, ParameterError, PwmrectError, SimulationDiverged
+
+EXIT_BAD_INPUT = 2
+
+app = typer.Typer(
+    name="pwmrect",
+    help="Three-phase PWM boost rectifiers under direct power control: simulate, reproduce, "
+    "validate.",
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+)
+
+_FIELD_PREFIX = re.compile(r"^[A-Za-z_\-][\w.\[\]\-]*: ")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def error_line(exc: BaseException, scenario: str | None = None) -> str:
+    """The single ``error: <field>: <message>`` line reported for ``exc``."""
+    if isinstance(exc, ParameterError):
+        body = f"{exc.field}: {exc.message}"
+    elif isinstance(exc, SimulationDiverged):
+        body = (
+            f"state.{exc.state}: the simulation diverged at t = {exc.time:.6g} s "
+            f"(value {exc.value:.6g}); check the controller gains, the references, the actuator "
+            "limits and sim.ts"
+        )
+    elif isinstance(exc, tomllib.TOMLDecodeError):
+        body = f"{scenario or 'SCENARIO'}: malformed TOML: {exc}; fix the syntax"
+    elif isinstance(exc, PwmrectError):
+        text = _one_line(str(exc))
+        body = text if _FIELD_PREFIX.match(text) else f"{scenario or 'scenario'}: {text}"
+    elif isinstance(exc, FileNotFoundError):
+        body = (
+            f"SCENARIO: {exc.filename or scenario!s}: no such file; give a .toml path or a "
+            "preset name (see `pwmrect presets`)"
+        )
+    elif isinstance(exc, OSError):
+        where = exc.filename or "output"
+        body = f"--out: cannot write {where!s}: {exc.strerror or exc}; choose a writable directory"
+    else:  # pragma: no cover - only the types above are routed here
+        body = f"pwmrect: {exc}"
+    return "error: " + _one_line(body)
+
+
+def _fail(exc: BaseException, scenario: str | None = None) -> NoReturn:
+    typer.echo(error_line(exc, scenario), err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
+
+
+def _warning_lines(caught: list[warnings.WarningMessage]) -> list[str]:
+    lines: list[str] = []
+    for w in caught:
+        line = f"warning: {_one_line(str(w.message))}"
+        if line not in lines:
+            lines.append(line)
+    return lines
+
+
+def _guarded(func: Callable[[], Any], scenario: str | None = None) -> Any:
+    """Run ``func``; user-facing errors become one line and exit 2."""
+    try:
+        return func()
+    except (PwmrectError, tomllib.TOMLDecodeError, OSError) as exc:
+        _fail(exc, scenario)
+
+
+# ----------------------------------------------------------------------------- run
+def trace_columns(result: Any) -> dict[str, Any]:
+    """Columns of ``trace.csv``: the fixed trace columns, ``r_est`` if present, other internals."""
+    from .sim.result import TRACE_COLUMNS
+
+    cols = result.columns()
+    ordered = {name: cols[name] for name in TRACE_COLUMNS}
+    if "r_est" in cols:
+        ordered["r_est"] = cols["r_est"]
+    for name, values in cols.items():
+        ordered.setdefault(name, values)
+    return ordered
+
+
+def _fmt(value: Any, unit: str = "", digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        if value != value:  # nan
+            return "-"
+        if value in (float("inf"), float("-inf")):
+            return "not settled"
+        return f"{value:.{digits}g}{(' ' + unit) if unit else ''}"
+    return f"{value}{(' ' + unit) if unit else ''}"
+
+
+def _print_summary(name: str, summary: dict[str, Any], out: Path) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"pwmrect run {name}", show_header=True, header_style="bold")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("final v_dc", _fmt(summary["final_v_dc"], "V", 6))
+    table.add_row("final v_dc error (ref - v_dc)", _fmt(summary["final_v_dc_error"], "V"))
+    table.add_row("final Q error (ref - Q)", _fmt(summary["final_q_error"], "var"))
+    table.add_row("v_dc min / max", f"{summary['v_dc_min']:.1f} / {summary['v_dc_max']:.1f} V")
+    table.add_row("peak |i_dq|", _fmt(summary["peak_current"], "A"))
+    table.add_row("peak |d_dq| commanded", _fmt(summary["peak_duty_command"]))
+    table.add_row("saturated samples", str(summary["saturated_samples"]))
+    if "final_r_est" in summary:
+        table.add_row(
+            "final R estimate / R",
+            f"{summary['final_r_est']:.4g} / {summary['final_r_load']:.4g} ohm",
+        )
+    for step in summary["steps"]:
+        label = f"t = {step['t']:g} s ({', '.join(step['causes'])})"
+        v, q = step["v_dc"], step["q"]
+        table.add_row(
+            f"{label}: settling v_dc / Q",
+            f"{_fmt(v['settling_time'], 's')} / {_fmt(q['settling_time'], 's')}",
+        )
+    console = Console(width=100)
+    console.print(table)
+    console.print(f"results in {out}")
+
+
+def _run(scenario: str, out: Path) -> None:
+    from .io import atomic_output, write_csv, write_json
+    from .metrics import summary as run_summary
+    from .plots.run import save_run_figures
+    from .scenario import Scenario
+
+    sc = Scenario.load(scenario)
+    with atomic_output(out) as staging:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = sc.run()
+            summary = run_summary(result)
+        write_csv(staging / "trace.csv", trace_columns(result))
+        write_json(
+            staging / "metrics.json",
+            {
+                "pwmrect_version": __version__,
+                "scenario": sc.to_dict(),
+                "saturated_samples": result.saturated_count,
+                "summary": summary,
+                "controller": result.metadata.get("controller"),
+                "warnings": [str(w.message) for w in caught],
+            },
+        )
+        save_run_figures(result, staging, title=f"{sc.name}")
+    for line in _warning_lines(caught):
+        typer.echo(line, err=True)
+    _print_summary(sc.name, summary, out)
+
+
+@app.command()
+def run(
+    scenario: Annotated[
+        str, typer.Argument(help="Preset name (see `pwmrect presets`) or .toml path.")
+    ],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (created if absent).")],
+) -> None:
+    """Simulate SCENARIO and write trace.csv, metrics.json and figures into --out."""
+    _guarded(lambda: _run(scenario, out), scenario)
+
+
+# ----------------------------------------------------------------------------- presets
+@app.command()
+def presets() -> None:
+    """List the scenario presets shipped with pwmrect."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from .scenario import preset_descriptions
+
+    table = Table(show_header=True, header_style="bold")
+    table.add_column("preset", no_wrap=True)
+    table.add_column("description")
+    for name, description in preset_descriptions().items():
+        table.add_row(name, description)
+    Console(width=120).print(table)
+
+
+# ----------------------------------------------------------------------------- delegates
+def _delegate(module: str, attr: str, command: str) -> Callable[..., int]:
+    """``module.attr`` or a clean "not implemented yet" (exit 2) when it has not landed."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
+            _fail(NotImplementedYet(f"{command}: not implemented yet ({module} is missing)"))
+        raise
+    func = getattr(mod, attr, None)
+    if func is None:
+        _fail(NotImplementedYet(f"{command}: not implemented yet ({module}.{attr} is missing)"))
+    return func  # type: ignore[no-any-return]
+
+
+def _exit_code(code: Any) -> None:
+    code = 0 if code is None else int(code)
+    if code:
+        raise typer.Exit(code)
+
+
+@app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("results"),
+) -> None:
+    """Reproduce the paper's results (paper and practical mode) and write a report into --out."""
+    func = _delegate("pwmrect.reproduce", "reproduce", "reproduce")
+    _exit_code(_guarded(lambda: func(out)))
+
+
+@app.command()
+def validate(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path(
+        "validation"
+    ),
+    quick: Annotated[bool, typer.Option("--quick", help="Short runs only.")] = False,
+) -> None:
+    """Validate the switching model against ngspice and write the comparison into --out."""
+    func = _delegate("pwmrect.validate.ngspice", "validate", "validate")
+    _exit_code(_guarded(lambda: func(out, quick)))
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        typer.echo(f"pwmrect {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version_callback, is_eager=True, help="Show version."),
+    ] = False,
+) -> None:
+    """pwmrect command line."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console-script entry point; returns the exit status."""
+    try:
+        app(args=argv, prog_name="pwmrect", standalone_mode=True)
+    except SystemExit as exc:
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
