@@ -182,7 +182,7 @@ def run_loop(
     out_sat: NDArray[np.bool_],
     fine: FloatArray,
     fine_count: NDArray[np.int64],
-) -> tuple[int, int, int]:
+) -> tuple[int, int, int, float]:
     """Run ``N = ref.shape[0] - 1`` sampling intervals; fill the ``out_*`` arrays in place.
 
     Parameters
@@ -221,6 +221,8 @@ def run_loop(
     -------
     status, k, i : int
         ``status`` 0 OK, 1 diverged at sample ``k`` in state ``i``.
+    value : float
+        The offending state's value at sample ``k`` (0.0 when OK).
     """
     n = ref.shape[0] - 1
     nx = x0.shape[0]
@@ -270,5 +272,5 @@ def run_loop(
             theta -= 2.0 * math.pi
         bad = _bad_state(x, nx, v_index, plant_kind == 1)
         if bad >= 0:
-            return DIVERGED, k + 1, bad
-    return OK, n, -1
+            return DIVERGED, k + 1, bad, x[bad]
+    return OK, n, -1, 0.0

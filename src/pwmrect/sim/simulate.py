@@ -47,7 +47,7 @@ def _plant_setup(
             PlantKind.PAPER,
             paper.parameter_vector(params),
             np.array(paper.state_from_physical(initial.i_d, initial.i_q, v0, e_d)),
-            ("v_dc", "p_paper", "q_paper"),
+            paper.STATE_NAMES,
         )
     if not hasattr(switching, "parameter_vector"):
         raise NotImplementedYet("sim.model: the switching plant is not implemented yet")
@@ -127,7 +127,7 @@ def simulate(
     out_sat = np.zeros(n + 1, dtype=np.bool_)
     fine, fine_count = _fine_buffers(kind, switching_options, n, ts)
     mod_kind = int(ModulationKind.from_name(options.modulation))
-    status, k_fail, i_fail = loop.run_loop(
+    status, k_fail, i_fail, x_fail = loop.run_loop(
         int(kind),
         p_plant,
         x0,
@@ -152,9 +152,7 @@ def simulate(
     )
     if status == loop.DIVERGED:
         t_fail = k_fail * ts
-        name = state_names[i_fail]
-        value = float(out_meas[min(k_fail, n), 2]) if name == "v_dc" else math.nan
-        raise SimulationDiverged(t_fail, name, value)
+        raise SimulationDiverged(t_fail, state_names[i_fail], float(x_fail))
 
     t = np.arange(n + 1) * ts
     internals = {
