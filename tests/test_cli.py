@@ -1,0 +1,390 @@
+"""The ``pwmrect`` command line, run in subprocesses.
+
+Every bad input must give exit status 2, exactly one ``error: <field>: ...`` line on stderr,
+no traceback, and leave the output directory as it was.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pwmrect import ParameterError
+from pwmrect.io import atomic_output, write_csv, write_json
+from pwmrect.scenario import preset_names
+
+Run = Callable[..., subprocess.CompletedProcess[str]]
+
+TRACE_HEADER = "t,v_dc,v_dc_ref,p,q,q_ref,r_load,i_d,i_q,d_d,d_q"
+FIGURES = {"v_dc.png", "q.png", "currents.png", "duty.png"}
+
+
+def _snapshot(path: Path) -> dict[str, tuple[bytes, int]] | None:
+    """Contents and mtimes of every file under ``path`` (None if it does not exist)."""
+    if not path.exists():
+        return None
+    if path.is_file():
+        return {"": (path.read_bytes(), path.stat().st_mtime_ns)}
+    return {
+        str(p.relative_to(path)): (p.read_bytes() if p.is_file() else b"", p.stat().st_mtime_ns)
+        for p in sorted(path.rglob("*"))
+    }
+
+
+def _assert_one_error_line(proc: subprocess.CompletedProcess[str], *needles: str) -> str:
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr and "Traceback" not in proc.stdout
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1, proc.stderr
+    line = lines[0]
+    assert line.startswith("error: "), line
+    field = line[len("error: ") :].split(": ", 1)
+    assert len(field) == 2 and field[0] and field[1], line
+    for needle in needles:
+        assert needle in line, line
+    return line
+
+
+def _no_staging_left(parent: Path) -> None:
+    assert not [p for p in parent.iterdir() if p.name.endswith(".partial")]
+
+
+# ----------------------------------------------------------------------------- good runs
+def test_presets_lists_every_preset(run_cli: Run) -> None:
+    proc = run_cli("presets")
+    assert proc.returncode == 0, proc.stderr
+    for name in preset_names():
+        assert name in proc.stdout
+    assert "paper-bsc" in proc.stdout and "open-loop" in proc.stdout
+
+
+def test_run_open_loop_preset_writes_trace_metrics_and_figures(
+    run_cli: Run, tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    proc = run_cli("run", "open-loop", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    files = {p.name for p in out.iterdir()}
+    assert {"trace.csv", "metrics.json"} | FIGURES <= files
+    with open(out / "trace.csv") as fh:
+        header = fh.readline().strip()
+    assert header == TRACE_HEADER  # open loop exposes no internals
+    data = np.loadtxt(out / "trace.csv", delimiter=",", skiprows=1)
+    assert data.shape == (25001, 11)
+    np.testing.assert_allclose(data[:, 0], np.arange(25001) * 1e-4, atol=1e-9)
+    np.testing.assert_allclose(data[:, 6], 200.0)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert {"pwmrect_version", "scenario", "saturated_samples", "summary"} <= set(metrics)
+    assert metrics["scenario"]["name"] == "open-loop"
+    assert metrics["saturated_samples"] == 0
+    summary = metrics["summary"]
+    assert summary["final_v_dc"] == pytest.approx(data[-1, 1], rel=1e-9)
+    assert 980.0 < summary["final_v_dc"] < 1001.0  # approaching the ~1000 V steady state
+    # P = 1.5 e_d i_d (grid oriented)
+    np.testing.assert_allclose(data[:, 3], 1.5 * 311.0 * data[:, 7], rtol=1e-8, atol=1e-6)
+    _no_staging_left(tmp_path)
+
+
+def test_run_into_existing_directory_keeps_other_files(
+    run_cli: Run, tmp_path: Path, write_toml: Callable[..., Path], open_loop_toml: str
+) -> None:
+    out = tmp_path / "existing"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    (out / "trace.csv").write_text("old")
+    proc = run_cli("run", write_toml(open_loop_toml), "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "notes.txt").read_text() == "keep me"
+    assert (out / "trace.csv").read_text().startswith(TRACE_HEADER)
+    _no_staging_left(tmp_path)
+
+
+def test_saturation_warning_is_one_line(
+    run_cli: Run, tmp_path: Path, write_toml: Callable[..., Path], open_loop_toml: str
+) -> None:
+    # sine PWM is linear up to |d| = 1/2; m = 1.1 asks for |d| = 0.55 at every sample
+    text = open_loop_toml.replace("modulation_index = 0.55188", "modulation_index = 1.1")
+    text = text.replace('modulation = "svpwm"', 'modulation = "spwm"')
+    proc = run_cli("run", write_toml(text), "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("warning: "), proc.stderr
+    assert "clipped" in lines[0] and "Warning" not in lines[0]
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["saturated_samples"] == 501
+
+
+def test_console_script_and_version(tmp_path: Path) -> None:
+    exe = shutil.which("pwmrect")
+    if exe is None:
+        pytest.skip("console script not on PATH")
+    proc = subprocess.run([exe, "--version"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.startswith("pwmrect ")
+
+
+# ----------------------------------------------------------------------------- bad inputs
+DIVERGING = """\
+[plant.dc_link]
+capacitance = 1e-9     # 1 nF with a 1 ms Euler step: v_dc jumps far below zero
+[controller]
+kind = "open-loop"
+modulation_index = 0.5
+angle_deg = -10.0
+[references]
+vdc_ref = [[0.0, 1000.0]]
+[sim]
+t_end = 0.01
+ts = 1e-3
+integrator = "euler"
+"""
+
+BAD_SCENARIOS: dict[str, tuple[str | None, tuple[str, ...]]] = {
+    # name: (TOML text or None for a missing file, strings the error line must contain)
+    "missing-file": (None, ("error: SCENARIO:", "not found")),
+    "malformed-toml": ("name = 'x'\n[plant\n", ("malformed TOML", "line 2")),
+    "unknown-key": ("@ol\n[plant.filter]\ninductanse = 1e-3\n", ("plant.filter.inductanse:",)),
+    "negative-inductance": (
+        "@ol\n[plant.filter]\ninductance = -12e-3\n",
+        ("error: plant.filter.inductance:", "> 0"),
+    ),
+    "below-boost-minimum": (
+        "@ol-400V",
+        ("error: references.vdc_ref[0]:", "boost minimum", "allowed range"),
+    ),
+    "divergence": (DIVERGING, ("error: state.v_dc:", "diverged", "t = ")),
+}
+
+
+def _bad_text(name: str, open_loop_toml: str) -> str | None:
+    text, _ = BAD_SCENARIOS[name]
+    if text is None:
+        return None
+    if text == "@ol-400V":
+        return open_loop_toml.replace("[[0.0, 1000.0]]", "[[0.0, 400.0]]")
+    return text.replace("@ol", open_loop_toml)
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new-dir", "existing-dir"])
+@pytest.mark.parametrize("case", sorted(BAD_SCENARIOS))
+def test_bad_input_one_line_exit_2_and_dir_unchanged(
+    run_cli: Run, tmp_path: Path, open_loop_toml: str, case: str, existing: bool
+) -> None:
+    text = _bad_text(case, open_loop_toml)
+    path = tmp_path / "scenario.toml"
+    if text is not None:
+        path.write_text(text)
+    out = tmp_path / "out"
+    if existing:
+        out.mkdir()
+        (out / "trace.csv").write_text("previous results\n")
+        (out / "metrics.json").write_text("{}\n")
+    before = _snapshot(out)
+    proc = run_cli("run", path, "--out", out)
+    _assert_one_error_line(proc, *BAD_SCENARIOS[case][1])
+    assert _snapshot(out) == before
+    _no_staging_left(tmp_path)
+
+
+def test_unwritable_out_dir(run_cli: Run, tmp_path: Path, open_loop_toml: str) -> None:
+    regular = tmp_path / "a-file"
+    regular.write_text("not a directory")
+    before = _snapshot(regular)
+    proc = run_cli("run", "open-loop", "--out", regular / "out")
+    _assert_one_error_line(proc, "error: --out:", "not a directory")
+    assert _snapshot(regular) == before
+    # the out path itself being a regular file
+    proc = run_cli("run", "open-loop", "--out", regular)
+    _assert_one_error_line(proc, "error: --out:", "not a directory")
+    assert _snapshot(regular) == before
+    # a missing parent
+    proc = run_cli("run", "open-loop", "--out", tmp_path / "missing" / "out")
+    _assert_one_error_line(proc, "error: --out:", "does not exist")
+    assert not (tmp_path / "missing").exists()
+    if os.geteuid() != 0:  # root ignores permission bits
+        locked = tmp_path / "locked"
+        locked.mkdir(mode=0o500)
+        proc = run_cli("run", "open-loop", "--out", locked / "out")
+        _assert_one_error_line(proc, "error: --out:", "not writable")
+        assert list(locked.iterdir()) == []
+
+
+NOT_IMPLEMENTED_CONTROLLER = """\
+import sys
+from pwmrect.control import registry
+from pwmrect.errors import NotImplementedYet
+
+def future(table, plant):
+    raise NotImplementedYet("controller.kind: 'future' is not implemented yet")
+
+registry.FACTORIES[("future", "any")] = future
+from pwmrect.cli import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new-dir", "existing-dir"])
+def test_not_implemented_controller(
+    run_cli: Run, tmp_path: Path, open_loop_toml: str, existing: bool
+) -> None:
+    text = open_loop_toml.replace('kind = "open-loop"', 'kind = "future"')
+    text = text.replace("modulation_index = 0.55188\n", "").replace("angle_deg = -10.0\n", "")
+    path = tmp_path / "future.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    if existing:
+        out.mkdir()
+        (out / "trace.csv").write_text("previous\n")
+    before = _snapshot(out)
+    proc = run_cli("run", path, "--out", out, code=NOT_IMPLEMENTED_CONTROLLER)
+    _assert_one_error_line(proc, "error: controller.kind:", "not implemented yet")
+    assert _snapshot(out) == before
+
+
+FAIL_WHILE_WRITING = """\
+import sys
+import pwmrect.plots.run as plots
+
+def broken(result, out_dir, title=None, dpi=110):
+    (out_dir / "v_dc.png").write_bytes(b"half a png")
+    raise OSError(28, "No space left on device", str(out_dir / "q.png"))
+
+plots.save_run_figures = broken
+from pwmrect.cli import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new-dir", "existing-dir"])
+def test_failure_while_writing_leaves_nothing_half_written(
+    run_cli: Run,
+    tmp_path: Path,
+    write_toml: Callable[..., Path],
+    open_loop_toml: str,
+    existing: bool,
+) -> None:
+    out = tmp_path / "out"
+    if existing:
+        out.mkdir()
+        (out / "trace.csv").write_text("previous\n")
+    before = _snapshot(out)
+    proc = run_cli("run", write_toml(open_loop_toml), "--out", out, code=FAIL_WHILE_WRITING)
+    _assert_one_error_line(proc, "error: --out:", "No space left on device")
+    assert _snapshot(out) == before
+    _no_staging_left(tmp_path)
+
+
+# ----------------------------------------------------------------------------- io
+def test_atomic_output_publishes_only_on_success(tmp_path: Path) -> None:
+    out = tmp_path / "new"
+    with atomic_output(out) as staging:
+        assert staging.parent == tmp_path and not out.exists()
+        (staging / "a.txt").write_text("a")
+    assert (out / "a.txt").read_text() == "a"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o777 & ~umask  # not mkdtemp's private 0o700
+    with pytest.raises(RuntimeError):
+        with atomic_output(out) as staging:
+            (staging / "a.txt").write_text("overwritten")
+            (staging / "b.txt").write_text("b")
+            raise RuntimeError("boom")
+    assert sorted(p.name for p in out.iterdir()) == ["a.txt"]
+    assert (out / "a.txt").read_text() == "a"
+    with atomic_output(out) as staging:
+        (staging / "b.txt").write_text("b")
+        (staging / "sub").mkdir()
+        (staging / "sub" / "c.txt").write_text("c")
+    assert sorted(p.name for p in out.iterdir()) == ["a.txt", "b.txt", "sub"]
+    _no_staging_left(tmp_path)
+    with pytest.raises(ParameterError) as info:
+        with atomic_output(tmp_path / "nope" / "x"):
+            pass
+    assert info.value.field == "--out"
+
+
+def test_write_json_is_numpy_safe_and_strict(tmp_path: Path) -> None:
+    obj = {
+        "a": np.float64(1.5),
+        "b": np.arange(3),
+        "c": (np.int64(2), np.bool_(True)),
+        "nan": math.nan,
+        "inf": np.inf,
+        "p": tmp_path,
+    }
+    write_json(tmp_path / "x.json", obj)
+    text = (tmp_path / "x.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text) == {
+        "a": 1.5,
+        "b": [0, 1, 2],
+        "c": [2, True],
+        "nan": None,
+        "inf": None,
+        "p": str(tmp_path),
+    }
+
+
+def test_write_csv(tmp_path: Path) -> None:
+    write_csv(tmp_path / "x.csv", {"t": [0.0, 0.1], "y": np.array([1.0, 2.5])})
+    assert (tmp_path / "x.csv").read_text().splitlines() == ["t,y", "0,1", "0.1,2.5"]
+    with pytest.raises(ParameterError, match="columns.y"):
+        write_csv(tmp_path / "bad.csv", {"t": [0.0, 0.1], "y": [1.0]})
+
+
+# ----------------------------------------------------------------------------- delegates
+ABSENT = """\
+import sys
+sys.modules["pwmrect.reproduce"] = None
+sys.modules["pwmrect.validate"] = None
+sys.modules["pwmrect.validate.ngspice"] = None
+from pwmrect.cli import main
+sys.exit(main())
+"""
+
+FAKE = """\
+import sys, types
+calls = []
+rep = types.ModuleType("pwmrect.reproduce")
+def reproduce(out_dir):
+    print("reproduce", type(out_dir).__name__, out_dir)
+    return 3
+rep.reproduce = reproduce
+pkg = types.ModuleType("pwmrect.validate")
+pkg.__path__ = []
+ng = types.ModuleType("pwmrect.validate.ngspice")
+def validate(out_dir, quick):
+    print("validate", type(out_dir).__name__, out_dir, quick)
+    return 0
+ng.validate = validate
+sys.modules.update({"pwmrect.reproduce": rep, "pwmrect.validate": pkg,
+                    "pwmrect.validate.ngspice": ng})
+from pwmrect.cli import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize("command", ["reproduce", "validate"])
+def test_absent_delegate_is_reported_cleanly(run_cli: Run, tmp_path: Path, command: str) -> None:
+    proc = run_cli(command, "--out", tmp_path / "r", code=ABSENT)
+    _assert_one_error_line(proc, f"error: {command}:", "not implemented yet")
+    assert not (tmp_path / "r").exists()
+
+
+def test_delegates_get_the_out_dir_and_return_their_status(run_cli: Run, tmp_path: Path) -> None:
+    proc = run_cli("reproduce", "--out", tmp_path / "r", code=FAKE)
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stdout.split() == ["reproduce", "PosixPath", str(tmp_path / "r")]
+    proc = run_cli("validate", "--out", tmp_path / "v", "--quick", code=FAKE)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["validate", "PosixPath", str(tmp_path / "v"), "True"]
+    proc = run_cli("validate", code=FAKE)
+    assert proc.stdout.split() == ["validate", "PosixPath", "validation", "False"]

@@ -1,0 +1,209 @@
+"""Core metrics on synthetic signals with known answers, and the run summary."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pwmrect import ParameterError
+from pwmrect.metrics import (
+    events,
+    iae,
+    overshoot,
+    peak,
+    settling_time,
+    steady_state_error,
+    summary,
+    transient_metrics,
+    undershoot,
+)
+from pwmrect.scenario import Scenario
+from pwmrect.sim.result import Result
+
+TS = 1e-4
+
+
+def _result(
+    t: np.ndarray,
+    v_dc: np.ndarray,
+    v_dc_ref: np.ndarray,
+    i_q: np.ndarray | None = None,
+    q_ref: np.ndarray | None = None,
+    r_load: np.ndarray | None = None,
+    saturated: np.ndarray | None = None,
+    internals: dict[str, np.ndarray] | None = None,
+) -> Result:
+    n = t.size
+    zeros = np.zeros(n)
+    return Result(
+        t=t,
+        i_d=np.full(n, 10.0),
+        i_q=zeros if i_q is None else i_q,
+        v_dc=v_dc,
+        v_dc_ref=v_dc_ref,
+        q_ref=zeros if q_ref is None else q_ref,
+        e_d=np.full(n, 311.0),
+        e_q=zeros,
+        omega=np.full(n, 2 * math.pi * 60.0),
+        r_load=np.full(n, 200.0) if r_load is None else r_load,
+        d_d=np.full(n, 0.3),
+        d_q=np.full(n, -0.4),
+        d_d_command=np.full(n, 0.3),
+        d_q_command=np.full(n, -0.4),
+        saturated=np.zeros(n, dtype=bool) if saturated is None else saturated,
+        internals=internals or {},
+        metadata={"plant": {"rating": {"power": 10e3}}},
+    )
+
+
+# ----------------------------------------------------------------------------- settling
+def test_settling_time_of_first_order_response() -> None:
+    tau = 0.01
+    t = np.arange(0, 0.2 + TS / 2, TS)
+    y = 1.0 - np.exp(-t / tau)
+    expected = tau * math.log(1 / 0.02)  # |y - 1| = exp(-t/tau) <= 0.02
+    assert settling_time(t, y, 1.0, 0.02) == pytest.approx(expected, abs=TS)
+
+
+def test_settling_time_uses_last_exit_and_window() -> None:
+    t = np.arange(0, 1.0 + TS / 2, TS)
+    y = np.ones_like(t)
+    assert settling_time(t, y, 1.0, 0.01) == 0.0
+    y[(t > 0.5) & (t < 0.6)] = 2.0  # a late excursion: settling is after it
+    assert settling_time(t, y, 1.0, 0.01) == pytest.approx(0.6, abs=1.5 * TS)
+    # measured from t_start within a window
+    assert settling_time(t, y, 1.0, 0.01, t_start=0.4, t_end=1.0) == pytest.approx(
+        0.2, abs=1.5 * TS
+    )
+    assert settling_time(t, y, 1.0, 0.01, t_start=0.7) == 0.0
+    y[-1] = 1.5
+    assert settling_time(t, y, 1.0, 0.01) == math.inf
+    y[-1] = np.nan
+    assert settling_time(t, y, 1.0, 0.01) == math.inf
+
+
+def test_settling_time_refuses_bad_band() -> None:
+    t = np.linspace(0, 1, 11)
+    for band in (0.0, -1.0, math.nan):
+        with pytest.raises(ParameterError, match="band"):
+            settling_time(t, t, 1.0, band)
+    with pytest.raises(ParameterError):
+        settling_time(t, t[:-1], 1.0, 0.1)
+
+
+# ----------------------------------------------------------------------------- over/undershoot
+def test_overshoot_of_step_up_and_down() -> None:
+    t = np.linspace(0, 1, 101)
+    up = np.where(t < 0.5, 1.3 * t / 0.5, 1.0)  # peaks at 1.3 just before 0.5
+    assert overshoot(t, up, 0.0, 1.0) == pytest.approx(1.3 * 0.49 / 0.5 - 1.0, rel=1e-12)
+    down = np.where(t < 0.2, 1000 - 1100 * t, 800.0)  # 1000 -> 800, dips to 780 at t = 0.19
+    assert overshoot(t, down, 1000.0, 800.0) == pytest.approx((800 - (1000 - 1100 * 0.19)) / 200)
+    monotone = 1 - np.exp(-10 * t)
+    assert overshoot(t, monotone, 0.0, 1.0) == 0.0
+    assert math.isnan(overshoot(t, monotone, 1.0, 1.0))
+
+
+def test_undershoot_is_the_wrong_way_excursion() -> None:
+    t = np.linspace(0, 1, 1001)
+    y = np.where(t < 0.1, -t, 1.0)  # non-minimum-phase dip to -0.099
+    assert undershoot(t, y, 0.0, 1.0) == pytest.approx(0.099, rel=1e-9)
+    assert overshoot(t, y, 0.0, 1.0) == 0.0
+    assert undershoot(t, 1 - np.exp(-5 * t), 0.0, 1.0) == 0.0
+    # step down: a rise above the initial value is the undershoot
+    y = np.where(t < 0.1, 1000 + 100 * t, 800.0)
+    assert undershoot(t, y, 1000.0, 800.0) == pytest.approx(9.9 / 200, rel=1e-9)
+
+
+def test_peak_steady_state_error_and_iae() -> None:
+    t = np.linspace(0, 2, 2001)
+    y = np.where(t < 1.0, -5.0 * t, 3.0)
+    assert peak(t, y) == pytest.approx(5 * 0.999)
+    assert peak(t, y, t_start=1.0) == 3.0
+    assert steady_state_error(t, y, 2.5, window=0.5) == pytest.approx(-0.5)
+    # iae of a ramp error |1 - t| over [0, 1] = 0.5 (trapezoid is exact on a line)
+    ramp = np.linspace(0, 1, 11)
+    assert iae(ramp, ramp, 1.0) == pytest.approx(0.5)
+    assert iae(ramp, ramp, np.ones_like(ramp), t_start=0.5) == pytest.approx(0.125)
+    with pytest.raises(ParameterError):
+        steady_state_error(t, y, 1.0, window=0.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    initial=st.floats(-1e3, 1e3),
+    step=st.floats(1.0, 1e3) | st.floats(-1e3, -1.0),
+    tau=st.floats(1e-3, 0.05),
+)
+def test_first_order_response_properties(initial: float, step: float, tau: float) -> None:
+    """A first-order response: no overshoot, no undershoot, settling = tau ln(step/band)."""
+    t = np.arange(0, 0.5 + TS / 2, TS)
+    target = initial + step
+    y = target - step * np.exp(-t / tau)
+    band = 0.02 * abs(step)
+    assert overshoot(t, y, initial, target) == pytest.approx(0.0, abs=1e-12)
+    assert undershoot(t, y, initial, target) == pytest.approx(0.0, abs=1e-12)
+    assert settling_time(t, y, target, band) == pytest.approx(tau * math.log(50), abs=1.01 * TS)
+
+
+# ----------------------------------------------------------------------------- transients
+def test_transient_metrics_of_a_reference_step() -> None:
+    t = np.arange(0, 0.4 + TS / 2, TS)
+    ref = np.where(t < 0.2, 1000.0, 800.0)
+    tau = 0.01
+    v = np.where(t < 0.2, 1000.0, 800.0 + 200.0 * np.exp(-(t - 0.2) / tau))
+    res = _result(t, v, ref)
+    tr = transient_metrics(res, 0.2, 0.4, "v_dc", band=4.0)
+    assert (tr.initial, tr.target) == (1000.0, 800.0)
+    assert tr.settling_time == pytest.approx(tau * math.log(50), abs=TS)
+    assert tr.overshoot == 0.0
+    assert tr.iae == pytest.approx(200 * tau, rel=1e-3)
+    assert tr.peak_error == pytest.approx(200.0)
+    assert abs(tr.steady_state_error) < 1e-3
+    with pytest.raises(ParameterError, match="signal"):
+        transient_metrics(res, 0.2, 0.4, "p", band=1.0)  # type: ignore[arg-type]
+
+
+def test_summary_events_and_headline_numbers() -> None:
+    t = np.arange(0, 0.3 + TS / 2, TS)
+    v_ref = np.where(t < 0.1, 1000.0, 800.0)
+    q_ref = np.where(t < 0.2, 0.0, 5000.0)
+    r_load = np.where(t < 0.15, 200.0, 100.0)
+    v = v_ref.copy()
+    v[t < 0.01] = 900.0
+    i_q = -q_ref / (1.5 * 311.0)  # Q = -1.5 e_d i_q tracks exactly
+    sat = np.zeros(t.size, dtype=bool)
+    sat[:7] = True
+    r_est = np.full(t.size, 150.0)
+    res = _result(t, v, v_ref, i_q, q_ref, r_load, sat, {"r_est": r_est})
+    assert [(k, c) for k, c in events(res)] == [
+        (0, ["start"]),
+        (1000, ["vdc_ref"]),
+        (1500, ["r_load"]),
+        (2000, ["q_ref"]),
+    ]
+    s = summary(res)
+    assert s["saturated_samples"] == 7
+    assert s["final_v_dc_error"] == 0.0
+    assert abs(s["final_q_error"]) < 1e-9
+    assert s["v_dc_min"] == 800.0 and s["v_dc_max"] == 1000.0
+    assert s["peak_current"] == pytest.approx(math.hypot(10.0, 5000 / (1.5 * 311)))
+    assert s["peak_duty_command"] == pytest.approx(0.5)
+    assert s["final_r_est"] == 150.0 and s["final_r_load"] == 100.0
+    assert [step["t"] for step in s["steps"]] == pytest.approx([0.0, 0.1, 0.15, 0.2])
+    start = s["steps"][0]["v_dc"]
+    assert start["settling_time"] == pytest.approx(0.01, abs=1.5 * TS)
+    assert start["initial"] == 900.0 and start["target"] == 1000.0
+    assert s["steps"][3]["q"]["settling_time"] == 0.0
+
+
+def test_summary_of_a_real_run(open_loop_toml: str) -> None:
+    res = Scenario.from_toml_text(open_loop_toml).run()
+    s = summary(res)
+    assert s["final_v_dc"] == res.v_dc[-1]
+    assert s["v_dc_min"] <= s["final_v_dc"] <= s["v_dc_max"]
+    assert s["saturated_samples"] == 0
+    assert len(s["steps"]) == 1
