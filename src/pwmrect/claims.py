@@ -1,0 +1,790 @@
+"""The paper's quantitative claims, measured in paper mode and in practical mode, with verdicts.
+
+Every number the paper states about its results (section VI of [1]) is one :class:`Claim`:
+the paper's words, what we measure for it (with the band made explicit), the value measured
+in PAPER mode (the paper's controllers with Table I gains on the paper's own model,
+eq:matrixMain, Euler h = 1e-4) and in PRACTICAL mode (the practical controllers on the
+physically correct averaged plant with the SVPWM limit, the 32 A current limit and the diode
+precharge start), and a verdict.
+
+Definitions (used by every measurement below)
+---------------------------------------------
+* **Windows**: a transient runs from its event (start-up at t = 0, load step, reference step)
+  to the sample before the next event.
+* **Settling time** (:func:`pwmrect.metrics.settling_time`): time from the event after which the
+  signal stays inside ``target +- band`` until the end of the window (last exit from the band).
+  Two bands are always reported for v_dc: **2 %** of the target voltage (20 V at 1000 V, 16 V at
+  800 V) -- the classic definition, used for the verdicts -- and **+-1 V**. For Q the band is
+  2 % of the Q* step (100 var for the 5 kvar step).
+* **Overshoot** [V, or % of the step for Q]: largest excursion beyond the target in the
+  direction of the step (above 1000 V at start-up, BELOW 800 V for 1000 -> 800 V).
+* **Undershoot** [V]: for the start-up, the largest dip below the target after the signal first
+  reached it; for a step, the largest excursion against the direction of the step.
+* **Peak duty** ``max |D_dq|`` (commanded) and **peak current** ``max |i_dq|`` (phase peak,
+  amplitude-invariant) over the window.
+* **"~X"** in a claim is matched by a measured value within a factor of 2 of X; **"< X"** by a
+  smaller value; **"no / almost 0 overshoot"** by less than 1 V (v_dc) or 1 % of the step (Q);
+  **"10 times better"** by a ratio in [5, 20]; **"R_est follows R"** by an estimate within 2 %
+  of the true load both before and at the end of the window after the load step.
+
+Verdicts
+--------
+* **reproduced** -- paper mode matches the claim with physically possible actuation (|D| within
+  the SVPWM linear limit 1/sqrt(3) and |i| within the rating), or paper mode matches and
+  practical mode matches as well;
+* **artifact of <reason>** -- paper mode matches only through actuation no converter has
+  (the backward-difference feed-forward of a step: duty ratios ~10^3, kA currents) and
+  practical mode does not match;
+* **not reproduced** -- paper mode does not match.
+
+References
+----------
+.. [1] B. O. Alawode and S. El Ferik, ``shared/paper/adaptive_bsc_dpc_rectifier.tex``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .metrics import settling_time
+
+if TYPE_CHECKING:
+    from .params import PlantParams
+    from .sim.result import Result
+
+#: SVPWM linear limit of |D_dq| in the amplitude-invariant frame
+DUTY_LIMIT = 1.0 / math.sqrt(3.0)
+#: relative band of the v_dc settling used by the verdicts
+V_BAND_REL = 0.02
+#: tight band of v_dc [V]
+V_BAND_ABS = 1.0
+#: relative band of Q (fraction of the Q* step)
+Q_BAND_REL = 0.02
+#: relative band for "R_est follows R"
+R_BAND_REL = 0.02
+
+
+# ----------------------------------------------------------------------------- measurements
+@dataclass
+class Transient:
+    """Measured v_dc (or Q) transient over one window; SI units, NaN when undefined."""
+
+    name: str
+    t_start: float
+    t_end: float
+    initial: float
+    target: float
+    settling_2pct: float
+    settling_1v: float
+    overshoot: float
+    undershoot: float
+    peak_duty: float
+    peak_current: float
+    saturated_samples: int
+    bound: float = math.nan
+    bound_ratio: float = math.nan
+    extra: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _window(result: Result, t0: float, t1: float) -> slice:
+    return result.window(t0, t1)
+
+
+def voltage_transient(result: Result, name: str, t0: float, t1: float) -> Transient:
+    """v_dc transient over ``[t0, t1]`` (see the module docstring for the definitions)."""
+    sl = _window(result, t0, t1)
+    t, v = result.t[sl], result.v_dc[sl]
+    target = float(result.v_dc_ref[sl][-1])
+    initial = float(v[0])
+    step = target - initial
+    sign = 1.0 if step >= 0.0 else -1.0
+    over = max(float(np.max(sign * (v - target))), 0.0)
+    if name == "start":
+        reached = np.flatnonzero(sign * (v - target) >= 0.0)
+        under = max(float(np.max(target - v[reached[0] :])), 0.0) if reached.size else math.nan
+    else:
+        under = max(float(np.max(sign * (initial - v))), 0.0)
+    return Transient(
+        name=name,
+        t_start=t0,
+        t_end=float(t[-1]),
+        initial=initial,
+        target=target,
+        settling_2pct=settling_time(t, v, target, V_BAND_REL * abs(target), t0, float(t[-1])),
+        settling_1v=settling_time(t, v, target, V_BAND_ABS, t0, float(t[-1])),
+        overshoot=over,
+        undershoot=under,
+        peak_duty=float(np.max(result.duty_magnitude[sl])),
+        peak_current=float(np.max(result.current_magnitude[sl])),
+        saturated_samples=int(np.count_nonzero(result.saturated[sl])),
+    )
+
+
+def load_step_transient(result: Result, t0: float, t1: float) -> Transient:
+    """v_dc after a load step: dip [V] (as undershoot), recovery to +-1 V and to +-0.1 V."""
+    tr = voltage_transient(result, "load_step", t0, t1)
+    sl = _window(result, t0, t1)
+    t, v = result.t[sl], result.v_dc[sl]
+    tr.undershoot = max(float(np.max(tr.target - v)), 0.0)
+    tr.overshoot = max(float(np.max(v - tr.target)), 0.0)
+    tr.extra["settling_0p1v"] = settling_time(t, v, tr.target, 0.1, t0, float(t[-1]))
+    tr.extra["dip"] = tr.undershoot
+    return tr
+
+
+def q_transient(result: Result, t0: float, t1: float) -> Transient:
+    """Physical Q transient [var] over ``[t0, t1]``; overshoot in % of the step."""
+    sl = _window(result, t0, t1)
+    t, q = result.t[sl], result.q[sl]
+    target = float(result.q_ref[sl][-1])
+    initial = float(result.q_ref[max(sl.start - 1, 0)])
+    step = target - initial
+    band = Q_BAND_REL * abs(step) if step != 0.0 else 0.02 * 10e3
+    sign = 1.0 if step >= 0.0 else -1.0
+    over = max(float(np.max(sign * (q - target))), 0.0)
+    k_before = max(sl.start - 1, 0)
+    err_before = float(result.q[k_before] - result.q_ref[k_before])
+    added = max(over - max(sign * err_before, 0.0), 0.0)
+    v = result.v_dc[sl]
+    return Transient(
+        name="q_step",
+        t_start=t0,
+        t_end=float(t[-1]),
+        initial=float(q[0]),
+        target=target,
+        settling_2pct=settling_time(t, q, target, band, t0, float(t[-1])),
+        settling_1v=math.nan,
+        overshoot=100.0 * over / abs(step) if step else math.nan,
+        undershoot=math.nan,
+        peak_duty=float(np.max(result.duty_magnitude[sl])),
+        peak_current=float(np.max(result.current_magnitude[sl])),
+        saturated_samples=int(np.count_nonzero(result.saturated[sl])),
+        extra={
+            "v_dc_disturbance": float(np.max(np.abs(v - result.v_dc_ref[sl]))),
+            "error_before": err_before,
+            "overshoot_added_pct": 100.0 * added / abs(step) if step else math.nan,
+            "final_error_pct": 100.0 * abs(float(q[-1]) - target) / abs(step) if step else math.nan,
+        },
+    )
+
+
+def r_est_tracking(result: Result, t_step: float, t1: float) -> dict[str, float]:
+    """How ``r_est`` follows the load: error before the step, at the end, time to within 2 %."""
+    if "r_est" not in result.internals:
+        return {}
+    r_est = result.internals["r_est"]
+    t = result.t
+    k = int(np.searchsorted(t, t_step - 1e-12))
+    before = float(r_est[k - 1]) if k > 0 else math.nan
+    r_before = float(result.r_load[k - 1]) if k > 0 else math.nan
+    sl = _window(result, t_step, t1)
+    r_true = float(result.r_load[sl][-1])
+    end = float(r_est[sl][-1])
+    within = np.abs(r_est[sl] - r_true) <= R_BAND_REL * r_true
+    t_in = math.inf
+    if within[-1]:
+        outside = np.flatnonzero(~within)
+        t_in = 0.0 if outside.size == 0 else float(t[sl][outside[-1] + 1] - t_step)
+    finite = r_est[np.isfinite(r_est)]
+    return {
+        "r_before": r_before,
+        "r_est_before": before,
+        "error_before_pct": 100.0 * (before - r_before) / r_before,
+        "r_true": r_true,
+        "r_est_end": end,
+        "error_end_pct": 100.0 * (end - r_true) / r_true,
+        "t_within_2pct": t_in,
+        "r_est_min": float(np.min(finite)) if finite.size else math.nan,
+        "r_est_max": float(np.max(finite)) if finite.size else math.nan,
+    }
+
+
+def events(result: Result) -> list[tuple[float, str]]:
+    """``(time, cause)`` of the start-up and every reference or load step."""
+    out = [(0.0, "start")]
+    for name, x in (
+        ("vdc_ref", result.v_dc_ref),
+        ("q_ref", result.q_ref),
+        ("r_load", result.r_load),
+    ):
+        for k in np.flatnonzero(np.diff(x) != 0.0) + 1:
+            out.append((float(result.t[k]), name))
+    return sorted(out)
+
+
+def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
+    """All transients of a run (start, load step, v_dc* step, Q* step) and the peaks.
+
+    ``t_end``: the nominal end of the run (a diverged run's partial trace ends earlier; a
+    transient whose window is cut short is then marked ``"complete": False``).
+    """
+    ev = events(result)
+    t_last = float(result.t[-1])
+    nominal_end = t_last if t_end is None else t_end
+    out: dict[str, Any] = {"transients": {}}
+    for j, (t0, cause) in enumerate(ev):
+        t1_nominal = ev[j + 1][0] - result.ts if j + 1 < len(ev) else nominal_end
+        t1 = min(t1_nominal, t_last)
+        if t1 - t0 < 2 * result.ts:
+            continue
+        complete = t1 >= t1_nominal - 1e-12
+        if cause == "start":
+            tr = voltage_transient(result, "start", t0, t1)
+        elif cause == "vdc_ref":
+            tr = voltage_transient(result, "ref_step", t0, t1)
+        elif cause == "r_load":
+            tr = load_step_transient(result, t0, t1)
+            out["r_est"] = r_est_tracking(result, t0, t1)
+        else:
+            tr = q_transient(result, t0, t1)
+        d = tr.to_dict()
+        d["complete"] = complete
+        out["transients"][tr.name] = d
+    out["peak_duty"] = float(np.max(result.duty_magnitude))
+    out["t_peak_duty"] = float(result.t[int(np.argmax(result.duty_magnitude))])
+    vo_ok = result.v_dc >= 10.0
+    out["peak_duty_vo_above_10v"] = (
+        float(np.max(result.duty_magnitude[vo_ok])) if vo_ok.any() else math.nan
+    )
+    out["peak_current"] = float(np.max(result.current_magnitude))
+    out["t_peak_current"] = float(result.t[int(np.argmax(result.current_magnitude))])
+    out["saturated_samples"] = result.saturated_count
+    out["final_v_dc"] = float(result.v_dc[-1])
+    out["final_q"] = float(result.q[-1])
+    return out
+
+
+# ----------------------------------------------------------------------------- physical bounds
+def energy_bound(plant: PlantParams, v0: float, v1: float, resistance: float) -> float:
+    """Lower bound on the time to move v_dc from ``v0`` to ``v1`` [s] at the current limit.
+
+    Energy to move over the power available at the rating's current limit I (phase peak,
+    amplitude-invariant), ignoring the inductor energy (a small term):
+
+    * charging (``v1 > v0``): the DC side gets at most ``P_c = 1.5 e_d I - 1.5 r I^2`` and the
+      load takes ``v^2/R``: ``C v dv/dt <= P_c - v^2/R`` =>
+      ``T >= (R C / 2) ln((P_c - v0^2/R) / (P_c - v1^2/R))`` (``inf`` if ``v1^2/R >= P_c``);
+    * discharging (``v1 < v0``): regenerating at the limit the capacitor gives at most
+      ``P_r = 1.5 e_d I + 1.5 r I^2`` (the r losses add to the discharge) plus the load's
+      ``v^2/R``: ``T >= (R C / 2) ln((P_r + v0^2/R) / (P_r + v1^2/R))``.
+
+    This is the project's fallback; :mod:`pwmrect.bounds` (when present) is preferred.
+    """
+    C = plant.dc_link.capacitance
+    e_d = plant.grid.e_d
+    r = plant.filter.resistance
+    current = plant.rating.current_peak
+    k = 0.5 * resistance * C
+    if v1 > v0:
+        p_c = 1.5 * e_d * current - 1.5 * r * current * current
+        if v1 * v1 / resistance >= p_c:
+            return math.inf
+        return k * math.log((p_c - v0 * v0 / resistance) / (p_c - v1 * v1 / resistance))
+    p_r = 1.5 * e_d * current + 1.5 * r * current * current
+    return k * math.log((p_r + v0 * v0 / resistance) / (p_r + v1 * v1 / resistance))
+
+
+def transient_bound(plant: PlantParams, v0: float, v1: float, resistance: float) -> float:
+    """Physical lower bound of a v_dc transient [s]: :mod:`pwmrect.bounds` if available."""
+    try:
+        from . import bounds  # type: ignore[attr-defined]
+
+        func = getattr(bounds, "voltage_transient_bound", None)
+        if func is not None:
+            return float(func(plant, v0, v1, resistance))
+    except ImportError:
+        pass
+    return energy_bound(plant, v0, v1, resistance)
+
+
+# ----------------------------------------------------------------------------- claims
+@dataclass
+class Claim:
+    """One quantitative claim of the paper and what we measure for it."""
+
+    id: str
+    text: str
+    where: str
+    quantity: str
+    paper_value: str
+    unit: str
+    paper_run: str
+    practical_run: str
+    measured_paper: float | None
+    measured_practical: float | None
+    paper_matches: bool | None
+    practical_matches: bool | None
+    actuation_paper: str
+    verdict: str
+    reason: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def _get(analysis: dict[str, Any] | None, *path: str) -> float | None:
+    node: Any = analysis
+    for key in path:
+        if not isinstance(node, dict) or key not in node:
+            return None
+        node = node[key]
+    if node is None:
+        return None
+    value = float(node)
+    return value
+
+
+def _about(x: float | None, target: float) -> bool | None:
+    if x is None or math.isnan(x):
+        return None
+    return target / 2.0 <= x <= 2.0 * target
+
+
+def _below(x: float | None, limit: float) -> bool | None:
+    if x is None or math.isnan(x):
+        return None
+    return x < limit
+
+
+def _fmt(x: float | None, unit: str) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if math.isinf(x):
+        return "never"
+    if abs(x) < 1e-6 and unit != "s":
+        return f"0 {unit}".strip()
+    if unit == "s":
+        return f"{x * 1e3:.3g} ms"
+    return f"{x:.4g} {unit}".strip()
+
+
+def _actuation(analysis: dict[str, Any] | None, transient: str | None, plant_current: float) -> str:
+    if analysis is None:
+        return "n/a"
+    if transient is None:
+        d, i = analysis.get("peak_duty"), analysis.get("peak_current")
+    else:
+        tr = analysis["transients"].get(transient, {})
+        d, i = tr.get("peak_duty"), tr.get("peak_current")
+    if d is None or i is None:
+        return "n/a"
+    feasible = d <= DUTY_LIMIT and i <= plant_current
+    flag = "within limits" if feasible else "BEYOND limits"
+    return (
+        f"|D| {d:.3g} (limit {DUTY_LIMIT:.3f}), |i| {i:.4g} A (rating {plant_current:g} A): {flag}"
+    )
+
+
+def _feasible(analysis: dict[str, Any] | None, transient: str | None, current_limit: float) -> bool:
+    if analysis is None:
+        return False
+    if transient is None:
+        d, i = analysis.get("peak_duty", math.inf), analysis.get("peak_current", math.inf)
+    else:
+        tr = analysis["transients"].get(transient, {})
+        d, i = tr.get("peak_duty", math.inf), tr.get("peak_current", math.inf)
+    return bool(d <= DUTY_LIMIT and i <= current_limit)
+
+
+def _verdict(
+    paper_ok: bool | None,
+    practical_ok: bool | None,
+    feasible: bool,
+    artifact_reason: str,
+    fail_reason: str,
+) -> tuple[str, str]:
+    if paper_ok is None:
+        return "not reproduced", fail_reason
+    if not paper_ok:
+        return "not reproduced", fail_reason
+    if feasible:
+        return "reproduced", "paper mode matches with actuation within the converter's limits"
+    if practical_ok:
+        return "reproduced", (
+            f"paper mode matches through {artifact_reason}; practical mode matches as well"
+        )
+    return f"artifact of {artifact_reason}", artifact_reason
+
+
+def build_claims(
+    analyses: dict[str, dict[str, Any] | None],
+    plant: PlantParams,
+    statuses: dict[str, str] | None = None,
+) -> list[Claim]:
+    """The claims of section VI evaluated on the analysed runs.
+
+    Parameters
+    ----------
+    analyses : dict
+        Run id -> :func:`analyse` output (``None`` for a run that was skipped). Expected ids:
+        ``paper-bsc``, ``paper-adaptive-code``, ``paper-adaptive-derived``, ``practical-bsc``,
+        ``practical-adaptive``, ``practical-load-id``.
+    plant : PlantParams
+        For the rating (current limit).
+    statuses : dict, optional
+        Run id -> status string ("ok", "diverged at ...", "skipped: ...") for the reasons.
+    """
+    statuses = statuses or {}
+    i_lim = plant.rating.current_peak
+    pb = analyses.get("paper-bsc")
+    pa = analyses.get("paper-adaptive-code")
+    pd = analyses.get("paper-adaptive-derived")
+    xb = analyses.get("practical-bsc")
+    xa = analyses.get("practical-adaptive")
+    xl = analyses.get("practical-load-id")
+
+    def st(run: str) -> str:
+        return statuses.get(run, "ok" if analyses.get(run) is not None else "not run")
+
+    def duty_current(a: dict[str, Any] | None, tr: str) -> str:
+        if a is None or tr not in a["transients"]:
+            return "n/a"
+        t = a["transients"][tr]
+        return f"|D| up to {t['peak_duty']:.3g} and |i| up to {t['peak_current']:.3g} A"
+
+    claims: list[Claim] = []
+
+    def add(
+        cid: str,
+        text: str,
+        quantity: str,
+        paper_value: str,
+        unit: str,
+        paper_run: str,
+        practical_run: str,
+        mp: float | None,
+        mx: float | None,
+        pred: Any,
+        transient: str | None,
+        artifact_reason: str,
+        fail_reason: str,
+    ) -> None:
+        a_paper = analyses.get(paper_run)
+        ok_p = pred(mp)
+        ok_x = pred(mx)
+        feasible = _feasible(a_paper, transient, i_lim)
+        verdict, reason = _verdict(ok_p, ok_x, feasible, artifact_reason, fail_reason)
+        if st(paper_run) != "ok":
+            reason = f"{reason} (paper run: {st(paper_run)})"
+        if st(practical_run) != "ok":
+            reason = f"{reason} (practical run: {st(practical_run)})"
+        claims.append(
+            Claim(
+                id=cid,
+                text=text,
+                where="section VI",
+                quantity=quantity,
+                paper_value=paper_value,
+                unit=unit,
+                paper_run=paper_run,
+                practical_run=practical_run,
+                measured_paper=mp,
+                measured_practical=mx,
+                paper_matches=ok_p,
+                practical_matches=ok_x,
+                actuation_paper=_actuation(a_paper, transient, i_lim),
+                verdict=verdict,
+                reason=reason,
+            )
+        )
+
+    # --- BSC start-up
+    mp = _get(pb, "transients", "start", "settling_2pct")
+    mx = _get(xb, "transients", "start", "settling_2pct")
+    add(
+        "bsc_start_settling",
+        "BSC: the system then settles out in about 0.05 sec (start from 0 V)",
+        "settling time of v_dc to 2 % of 1000 V after t = 0",
+        "~0.05 s",
+        "s",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: _about(x, 0.05),
+        "start",
+        "feedback from 0 V with gains 500/s at kV^2 errors",
+        f"paper mode settles in {_fmt(mp, 's')} (2 % band; +-1 V: "
+        f"{_fmt(_get(pb, 'transients', 'start', 'settling_1v'), 's')}) with the Table I gains and "
+        "the references taken as constant before t = 0; the start is then pure feedback, the "
+        "error dynamics have eigenvalues -500 +- 1j 1/s, so nothing in the printed law gives "
+        "0.05 s; practical mode starts from the 539 V precharge at the current limit",
+    )
+    mp = _get(pb, "transients", "start", "overshoot")
+    mx = _get(xb, "transients", "start", "overshoot")
+    add(
+        "bsc_start_overshoot",
+        "BSC: a little jump of about 10V higher than the reference of 1000V at the start",
+        "overshoot of v_dc above 1000 V after t = 0",
+        "~10 V",
+        "V",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: _about(x, 10.0),
+        "start",
+        "start-up transient",
+        f"paper mode overshoots by {_fmt(mp, 'V')}: the closed loop of eq:up on the paper model "
+        "is the Euler discretisation of a well damped second-order error system "
+        "(eigenvalues -500 +- 1j), which does not overshoot",
+    )
+    # --- BSC reference step
+    mp = _get(pb, "transients", "ref_step", "settling_2pct")
+    mx = _get(xb, "transients", "ref_step", "settling_2pct")
+    add(
+        "bsc_step_settling",
+        "BSC: the controller follows 1000V -> 800V in less than 0.002 sec",
+        "settling time of v_dc to 2 % of 800 V after the v_dc* step at 1.25 s",
+        "< 0.002 s",
+        "s",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: _below(x, 0.002),
+        "ref_step",
+        "backward-difference feed-forward of the reference step (xdot* = delta/h, "
+        f"xddot* = delta/h^2): {duty_current(pb, 'ref_step')} in paper mode; physically the "
+        "594 J must leave the capacitor through a current-limited converter, which takes "
+        f"at least {_fmt(energy_bound(plant, 1000.0, 800.0, 200.0), 's')} at {i_lim:g} A",
+        f"paper mode takes {_fmt(mp, 's')}",
+    )
+    mp = _get(pb, "transients", "ref_step", "overshoot")
+    mx = _get(xb, "transients", "ref_step", "overshoot")
+    add(
+        "bsc_step_overshoot",
+        "BSC also produced no overshoot (1000V -> 800V), but it took about 0.05 sec",
+        "excursion of v_dc below 800 V after the step",
+        "no overshoot (< 1 V)",
+        "V",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: _below(x, V_BAND_ABS),
+        "ref_step",
+        "reference step",
+        f"paper mode dips {_fmt(mp, 'V')} below 800 V: the two-sample jump of the "
+        "feed-forward overshoots by about (k_v + k_s) h = 10 % of the V^2 step; the paper's "
+        "'about 0.05 sec' here also contradicts its own '< 0.002 sec' for the same transient "
+        f"(measured 2 %: {_fmt(_get(pb, 'transients', 'ref_step', 'settling_2pct'), 's')}, "
+        f"+-1 V: {_fmt(_get(pb, 'transients', 'ref_step', 'settling_1v'), 's')})",
+    )
+    # --- Q tracking
+    mp = _get(pb, "transients", "q_step", "extra", "overshoot_added_pct")
+    mx = _get(xb, "transients", "q_step", "extra", "overshoot_added_pct")
+    q_raw = _get(pb, "transients", "q_step", "overshoot")
+    q_err = _get(pb, "transients", "q_step", "extra", "error_before")
+    add(
+        "bsc_q_overshoot",
+        "Q follows Q*: very rapid tracking with almost 0 percentage overshoot",
+        "overshoot of Q above 5 kvar after the Q* step at 1.75 s that the step adds to the "
+        "error already present before it, % of the step",
+        "~0 %",
+        "%",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: _below(x, 1.0),
+        "q_step",
+        "backward-difference feed-forward of the Q* step (Qdot* = delta/h gives one-sample "
+        f"dead-beat tracking, {duty_current(pb, 'q_step')})",
+        f"paper mode overshoots {_fmt(mp, '%')}",
+    )
+    if q_raw is not None and q_err is not None:
+        claims[-1].reason += (
+            f"; Q exceeds Q* by {_fmt(q_raw, '%')} of the step in all, the error of "
+            f"{_fmt(q_err, 'var')} left before the step by the start-up at V_o = 0 (where D_q "
+            "has no effect), which eq:uq decays only at k_q = 0.2 1/s"
+        )
+    # --- adaptive start-up
+    mp = _get(pa, "transients", "start", "settling_2pct")
+    mx = _get(xa, "transients", "start", "settling_2pct")
+    add(
+        "adaptive_start_settling",
+        "Adaptive-BSC: about 0.005 sec for perfect reference following at the start",
+        "settling time of v_dc to 2 % of 1000 V after t = 0 (law 'code', the paper's)",
+        "~0.005 s",
+        "s",
+        "paper-adaptive-code",
+        "practical-adaptive",
+        mp,
+        mx,
+        lambda x: _about(x, 0.005),
+        "start",
+        "start-up from 0 V",
+        f"paper mode (law 'code') settles in {_fmt(mp, 's')}, like the BSC: at the start the "
+        "estimate barely matters (a_pn xdot_p is small next to the feedback terms); the "
+        f"derived law: {st('paper-adaptive-derived')}",
+    )
+    over = _get(pa, "transients", "start", "overshoot")
+    under = _get(pa, "transients", "start", "undershoot")
+    mp = None if over is None or under is None else max(over, under)
+    xo = _get(xa, "transients", "start", "overshoot")
+    xu = _get(xa, "transients", "start", "undershoot")
+    mx = None if xo is None or xu is None else max(xo, xu)
+    add(
+        "adaptive_start_undershoot",
+        "Adaptive-BSC start: no undershoot",
+        "largest excursion of v_dc beyond 1000 V or back below it after first reaching it "
+        "(we read 'no undershoot' as neither)",
+        "0 (< 1 V)",
+        "V",
+        "paper-adaptive-code",
+        "practical-adaptive",
+        mp,
+        mx,
+        lambda x: _below(x, V_BAND_ABS),
+        "start",
+        f"unbounded duty on the paper model from 0 V ({duty_current(pa, 'start')})",
+        f"paper mode excursion {_fmt(mp, 'V')}",
+    )
+    # --- adaptive reference step
+    mp = _get(pa, "transients", "ref_step", "settling_2pct")
+    mx = _get(xa, "transients", "ref_step", "settling_2pct")
+    add(
+        "adaptive_step_settling",
+        "Adaptive-BSC: 1000V -> 800V in about 0.005 sec",
+        "settling time of v_dc to 2 % of 800 V after the step (law 'code')",
+        "~0.005 s",
+        "s",
+        "paper-adaptive-code",
+        "practical-adaptive",
+        mp,
+        mx,
+        lambda x: _about(x, 0.005),
+        "ref_step",
+        "backward-difference feed-forward of the reference step: "
+        f"{duty_current(pa, 'ref_step')} in paper mode",
+        f"paper mode takes {_fmt(mp, 's')} (+-1 V: "
+        f"{_fmt(_get(pa, 'transients', 'ref_step', 'settling_1v'), 's')})",
+    )
+    mp = _get(pa, "transients", "ref_step", "overshoot")
+    mx = _get(xa, "transients", "ref_step", "overshoot")
+    add(
+        "adaptive_step_overshoot",
+        "Adaptive-BSC: 1000V -> 800V with no overshoot",
+        "excursion of v_dc below 800 V after the step (law 'code')",
+        "no overshoot (< 1 V)",
+        "V",
+        "paper-adaptive-code",
+        "practical-adaptive",
+        mp,
+        mx,
+        lambda x: _below(x, V_BAND_ABS),
+        "ref_step",
+        "reference step",
+        f"paper mode dips {_fmt(mp, 'V')} below 800 V (the same two-sample feed-forward jump "
+        "as the BSC)",
+    )
+
+    # --- "10 times better"
+    def ratio(a: dict[str, Any] | None, b: dict[str, Any] | None, tr: str) -> float | None:
+        x = _get(a, "transients", tr, "settling_2pct")
+        y = _get(b, "transients", tr, "settling_2pct")
+        if x is None or y is None or y == 0.0 or math.isinf(x) or math.isinf(y):
+            return None
+        return x / y
+
+    rp = [r for r in (ratio(pb, pa, "start"), ratio(pb, pa, "ref_step")) if r is not None]
+    rx = [r for r in (ratio(xb, xa, "start"), ratio(xb, xa, "ref_step")) if r is not None]
+    mp = min(rp) if rp else None
+    mx = min(rx) if rx else None
+    add(
+        "ten_times_better",
+        "Adaptive-BSC performed 10 times better in terms of settling time than the BSC",
+        "settling-time ratio BSC / adaptive (2 % band), the smaller of start-up and v_dc* step",
+        "~10",
+        "-",
+        "paper-adaptive-code",
+        "practical-adaptive",
+        mp,
+        mx,
+        lambda x: None if x is None else 5.0 <= x <= 20.0,
+        None,
+        "feed-forward",
+        f"paper-mode ratios {', '.join(f'{r:.3g}' for r in rp) or 'n/a'} (start, step): the two "
+        "controllers share the same feedback and feed-forward, and on the paper model with a "
+        "known initial load the estimate changes little of the voltage response",
+    )
+
+    # --- R_est follows R
+    def r_ok(a: dict[str, Any] | None) -> float | None:
+        e0 = _get(a, "r_est", "error_before_pct")
+        e1 = _get(a, "r_est", "error_end_pct")
+        if e0 is None or e1 is None:
+            return None
+        return max(abs(e0), abs(e1))
+
+    mp = r_ok(pa)
+    mx = r_ok(xl) if xl is not None else r_ok(xa)
+    rd = r_ok(pd)
+    add(
+        "r_est_follows_r",
+        "The estimation curve (R_est) follows the true load R_l (200 -> 100 ohm at 1 s)",
+        "largest |R_est - R| / R just before the load step and at the end of its window, % "
+        "(paper: law 'code'; practical: load-identifying design)",
+        "follows (< 2 %)",
+        "%",
+        "paper-adaptive-code",
+        "practical-load-id" if xl is not None else "practical-adaptive",
+        mp,
+        mx,
+        lambda x: _below(x, 100.0 * R_BAND_REL),
+        None,
+        "n/a",
+        f"law 'code': R_est ends at {_fmt(_get(pa, 'r_est', 'r_est_end'), 'ohm')} against "
+        f"100 ohm (range {_fmt(_get(pa, 'r_est', 'r_est_min'), 'ohm')} .. "
+        f"{_fmt(_get(pa, 'r_est', 'r_est_max'), 'ohm')}): d a_tilde/dt = -gamma e_v is an "
+        "integral of the voltage error, not an estimator of 1/R; law 'derived' "
+        f"(eq:adaprule): {st('paper-adaptive-derived')}"
+        + (f", error {_fmt(rd, '%')}" if rd is not None else "")
+        + "; with the derived law the regressor xdot_p vanishes in steady state, so the load "
+        "is not identifiable from it",
+    )
+    return claims
+
+
+def claims_markdown(claims: list[Claim]) -> str:
+    """``claims.md``: a table of the claims and the definitions."""
+    lines = [
+        "# The paper's claims, measured",
+        "",
+        "Paper mode: the paper's controllers (Table I gains) on the paper's model eq:matrixMain, "
+        "Euler h = 1e-4 s, no modulator, start from 0 V. Practical mode: the practical "
+        "controllers on the correct averaged plant, RK4, SVPWM limit, 32 A / 10 kW rating, start "
+        "from the 539 V diode precharge. Settling: last exit from the band; v_dc band 2 % of "
+        "the target (the verdicts), +-1 V also reported; Q band 2 % of the step. '~X' matches "
+        "within a factor of 2. Definitions: `pwmrect/claims.py`.",
+        "",
+        "| claim | paper says | measured (paper mode) | measured (practical mode) | verdict |",
+        "|---|---|---|---|---|",
+    ]
+    for c in claims:
+        lines.append(
+            f"| {c.text} | {c.paper_value} | {_fmt(c.measured_paper, c.unit)} | "
+            f"{_fmt(c.measured_practical, c.unit)} | **{c.verdict}** |"
+        )
+    lines += ["", "## Details", ""]
+    for c in claims:
+        lines += [
+            f"### `{c.id}`: {c.verdict}",
+            "",
+            f'- Paper ({c.where}): "{c.text}" ({c.paper_value})',
+            f"- Measured quantity: {c.quantity}",
+            f"- Paper mode (`{c.paper_run}`): {_fmt(c.measured_paper, c.unit)}; actuation: "
+            f"{c.actuation_paper}",
+            f"- Practical mode (`{c.practical_run}`): {_fmt(c.measured_practical, c.unit)}",
+            f"- Reason: {c.reason}",
+            "",
+        ]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,181 @@
+"""Figures of ``pwmrect reproduce``, laid out like the paper's Figs. 2-5, plus the actuation.
+
+* :func:`voltage_figure` -- v_dc and v_dc* with zoomed insets at the start, at the load step and
+  at the reference step (Figs. 2 and 4 of the paper);
+* :func:`reactive_figure` -- physical Q and Q* with an inset at the Q* step (Fig. 3);
+* :func:`resistance_figure` -- R_est and R for one or more runs (Fig. 5);
+* :func:`actuation_figure` -- |D_dq| and |i_dq| on log scales with the converter's limits, which
+  the paper does not show.
+
+Only reads Results; no computation beyond unit scaling and window selection. Figures use
+:class:`matplotlib.figure.Figure` with the Agg canvas (no pyplot state, no display).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from ..sim.result import Result
+
+__all__ = [
+    "actuation_figure",
+    "reactive_figure",
+    "resistance_figure",
+    "save",
+    "voltage_figure",
+]
+
+
+def _figure(size: tuple[float, float] = (9.0, 4.8)) -> Figure:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _inset(
+    ax: Axes,
+    bounds: tuple[float, float, float, float],
+    t: np.ndarray,
+    series: Sequence[tuple[np.ndarray, str, str]],
+    window: tuple[float, float],
+    label: str,
+) -> None:
+    sel = (t >= window[0]) & (t <= window[1])
+    if np.count_nonzero(sel) < 2:
+        return
+    ins = ax.inset_axes(bounds)
+    lo, hi = math.inf, -math.inf
+    for y, style, _ in series:
+        yw = y[sel]
+        ins.plot(t[sel], yw, style, lw=1.0)
+        finite = yw[np.isfinite(yw)]
+        if finite.size:
+            lo, hi = min(lo, float(finite.min())), max(hi, float(finite.max()))
+    if math.isfinite(lo) and math.isfinite(hi):
+        pad = max(0.05 * (hi - lo), 0.5)
+        ins.set_ylim(lo - pad, hi + pad)
+    ins.set_xlim(*window)
+    ins.tick_params(labelsize=6)
+    ins.set_title(label, fontsize=7)
+    ins.grid(True, alpha=0.3)
+    ax.indicate_inset_zoom(ins, edgecolor="0.5", alpha=0.6)
+
+
+def voltage_figure(
+    result: Result,
+    title: str,
+    zooms: Sequence[tuple[str, float, float]],
+) -> Figure:
+    """v_dc and v_dc* [V] over the run, with one inset per ``(label, t0, t1)`` zoom window."""
+    fig = _figure()
+    ax = fig.add_subplot(1, 1, 1)
+    t = result.t
+    ax.plot(t, result.v_dc_ref, "C0", lw=1.2, label="$V_o^*$")
+    ax.plot(t, result.v_dc, "C1", lw=1.0, label="$V_o$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("DC voltage [V]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    finite = result.v_dc[np.isfinite(result.v_dc)]
+    top = max(float(np.max(result.v_dc_ref)), float(finite.max()) if finite.size else 0.0)
+    ax.set_ylim(0.0, 1.15 * top)
+    ax.legend(loc="upper right", fontsize=8)
+    n = max(len(zooms), 1)
+    width = 0.9 / n - 0.04
+    for j, (label, t0, t1) in enumerate(zooms):
+        bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
+        series = [(result.v_dc_ref, "C0", "ref"), (result.v_dc, "C1", "v")]
+        _inset(ax, bounds, t, series, (t0, t1), label)
+    fig.tight_layout()
+    return fig
+
+
+def reactive_figure(result: Result, title: str, zoom: tuple[float, float] | None) -> Figure:
+    """Physical Q and Q* [kvar] with an inset at ``zoom = (t0, t1)``."""
+    fig = _figure((9.0, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    t = result.t
+    ax.plot(t, result.q_ref / 1e3, "C0", lw=1.2, label="$Q^*$")
+    ax.plot(t, result.q / 1e3, "C1", lw=1.0, label="$Q$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("reactive power [kvar]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    finite = result.q[np.isfinite(result.q)] / 1e3
+    if finite.size:
+        ax.set_ylim(min(-0.5, float(finite.min())), max(6.0, 1.2 * float(finite.max())))
+    if zoom is not None:
+        series = [(result.q_ref / 1e3, "C0", "ref"), (result.q / 1e3, "C1", "q")]
+        _inset(ax, (0.08, 0.35, 0.35, 0.45), t, series, zoom, "Q* step")
+    fig.tight_layout()
+    return fig
+
+
+def resistance_figure(
+    runs: Sequence[tuple[str, Result]], title: str, ylim: tuple[float, float] = (-800.0, 800.0)
+) -> Figure:
+    """R_est of each ``(label, result)`` and the true load R [ohm]; values outside ``ylim`` are
+    clipped by the axis (the text of the report gives them)."""
+    fig = _figure((9.0, 4.0))
+    ax = fig.add_subplot(1, 1, 1)
+    drawn_true = False
+    for j, (label, res) in enumerate(runs):
+        if not drawn_true:
+            ax.plot(res.t, res.r_load, "k", lw=1.4, label="$R_l$ (true)")
+            drawn_true = True
+        if "r_est" in res.internals:
+            ax.plot(
+                res.t, res.internals["r_est"], f"C{j + 1}", lw=1.0, label=f"$R_{{est}}$ {label}"
+            )
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_ylim(*ylim)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("load resistance [ohm]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def actuation_figure(result: Result, title: str, current_limit: float) -> Figure:
+    """|D_dq| commanded and |i_dq| [A] (log scales) with the SVPWM limit and the rating."""
+    fig = _figure((9.0, 5.0))
+    ax1 = fig.add_subplot(2, 1, 1)
+    ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
+    t = result.t
+    floor = 1e-3
+    ax1.semilogy(t, np.maximum(result.duty_magnitude, floor), "C3", lw=0.8, label="$|D_{dq}|$")
+    ax1.axhline(1.0 / math.sqrt(3.0), color="k", ls="--", lw=0.8, label="SVPWM limit $1/\\sqrt{3}$")
+    ax1.set_ylabel("duty [-]")
+    ax1.set_title(title, fontsize=10)
+    ax1.grid(True, which="both", alpha=0.3)
+    ax1.legend(loc="upper right", fontsize=8)
+    ax2.semilogy(t, np.maximum(result.current_magnitude, floor), "C4", lw=0.8, label="$|i_{dq}|$")
+    ax2.axhline(current_limit, color="k", ls="--", lw=0.8, label=f"rating {current_limit:g} A")
+    ax2.set_ylabel("current [A]")
+    ax2.set_xlabel("t [s]")
+    ax2.grid(True, which="both", alpha=0.3)
+    ax2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    """Write ``fig`` as PNG and release it."""
+    fig.savefig(path, dpi=dpi)
+    fig.clf()
+    return path

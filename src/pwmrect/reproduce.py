@@ -1,0 +1,530 @@
+"""``pwmrect reproduce``: the paper's simulations in paper mode and in practical mode, figures,
+metrics, the paper's claims against the measurements, and one report.
+
+Runs (all from the shipped presets, :mod:`pwmrect.scenario`):
+
+=========================  ==================  ==============================================
+run id                     preset              what
+=========================  ==================  ==============================================
+paper-bsc                  paper-bsc           BSC as printed, paper model, Euler 1e-4, 0 V start
+paper-adaptive-code        paper-adaptive      adaptive BSC, section VI's law (the paper's code)
+paper-adaptive-derived     paper-adaptive      adaptive BSC, eq:adaprule as derived
+practical-bsc              practical-bsc       practical BSC, averaged plant, RK4, SVPWM, 539 V
+practical-adaptive         practical-adaptive  practical adaptive BSC (same plant and options)
+practical-load-id          practical-load-id   load-identifying adaptive BSC
+=========================  ==================  ==============================================
+
+Scenario of section VI: v_dc* 1000 -> 800 V at 1.25 s, Q* 0 -> 5 kvar at 1.75 s, 2.5 s; the
+adaptive runs add the load step 200 -> 100 ohm at 1.0 s. A run that diverges is reported as such
+and its trace up to the last finite sample is shown; a run whose controller has not landed yet
+is skipped with a note. Output layout (``out_dir``)::
+
+    report.md, claims.md, claims.json, summary.json
+    <run id>/metrics.json, <run id>/*.png
+    figures/*.png                       (the R_est figures spanning several runs)
+
+Golden files of the paper-mode traces (tests/test_golden.py) are regenerated with
+``python -m pwmrect.reproduce --regenerate-golden [DIR]`` (default ``tests/data``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import math
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .claims import analyse, build_claims, claims_markdown, transient_bound
+from .errors import NotImplementedYet, SimulationDiverged
+from .sim.result import Result
+
+__all__ = ["RUNS", "RunSpec", "golden_results", "regenerate_golden", "reproduce", "run_spec"]
+
+PAPER_ZOOMS = (("start", 0.0, 0.04), ("load step", 0.998, 1.02), ("v* step", 1.2495, 1.265))
+PRACTICAL_ZOOMS = (("start", 0.0, 0.35), ("load step", 0.99, 1.06), ("v* step", 1.24, 1.32))
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the report: a preset, controller-table overrides, figure settings."""
+
+    id: str
+    preset: str
+    mode: str
+    title: str
+    controller: dict[str, Any] = field(default_factory=dict)
+    adaptive: bool = False
+
+    @property
+    def zooms(self) -> tuple[tuple[str, float, float], ...]:
+        zooms = PAPER_ZOOMS if self.mode == "paper" else PRACTICAL_ZOOMS
+        return tuple(z for z in zooms if self.adaptive or z[0] != "load step")
+
+
+RUNS: tuple[RunSpec, ...] = (
+    RunSpec("paper-bsc", "paper-bsc", "paper", "Paper mode: BSC (Fig. 2)"),
+    RunSpec(
+        "paper-adaptive-code",
+        "paper-adaptive",
+        "paper",
+        "Paper mode: adaptive BSC, law of the paper's code (Fig. 4)",
+        {"adaptive_law": "code"},
+        adaptive=True,
+    ),
+    RunSpec(
+        "paper-adaptive-derived",
+        "paper-adaptive",
+        "paper",
+        "Paper mode: adaptive BSC, law eq:adaprule as derived",
+        {"adaptive_law": "derived"},
+        adaptive=True,
+    ),
+    RunSpec("practical-bsc", "practical-bsc", "practical", "Practical mode: BSC"),
+    RunSpec(
+        "practical-adaptive",
+        "practical-adaptive",
+        "practical",
+        "Practical mode: adaptive BSC",
+        adaptive=True,
+    ),
+    RunSpec(
+        "practical-load-id",
+        "practical-load-id",
+        "practical",
+        "Practical mode: load-identifying adaptive BSC",
+        adaptive=True,
+    ),
+)
+
+
+@dataclass
+class Outcome:
+    """What a run gave: the (possibly partial) result, a status, the analysis, wall time."""
+
+    spec: RunSpec
+    result: Result | None
+    status: str
+    analysis: dict[str, Any] | None
+    wall: float
+    t_end: float
+    plant: Any = None
+
+
+def _scenario(spec: RunSpec) -> Any:
+    from .scenario import Scenario
+
+    sc = Scenario.load(spec.preset)
+    if spec.controller:
+        table = dict(sc.controller_table)
+        table.update(spec.controller)
+        sc = replace(sc, controller_table=table)
+    return sc
+
+
+def run_spec(spec: RunSpec) -> Outcome:
+    """Run one spec; divergence and not-yet-implemented controllers become statuses."""
+    t0 = time.perf_counter()
+    sc = _scenario(spec)
+    t_end = sc.options.t_end
+    result: Result | None = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            result = sc.run()
+            status = "ok"
+        except NotImplementedYet as exc:
+            return Outcome(spec, None, f"skipped: {exc}", None, time.perf_counter() - t0, t_end)
+        except SimulationDiverged as exc:
+            status = f"diverged at t = {exc.time:.4g} s ({exc.state})"
+            n_ok = int(round(exc.time / sc.options.ts)) - 1
+            if n_ok >= 2:
+                short = replace(sc, options=replace(sc.options, t_end=n_ok * sc.options.ts))
+                try:
+                    result = short.run()
+                except SimulationDiverged:
+                    result = None
+    analysis = analyse(result, t_end) if result is not None else None
+    if analysis is not None and result is not None:
+        _add_bounds(analysis, result, sc.plant)
+    return Outcome(spec, result, status, analysis, time.perf_counter() - t0, t_end, sc.plant)
+
+
+def _add_bounds(analysis: dict[str, Any], result: Result, plant: Any) -> None:
+    """Physical lower bound (energy / power at the current limit) beside each v_dc move."""
+    for name in ("start", "ref_step"):
+        tr = analysis["transients"].get(name)
+        if tr is None:
+            continue
+        k = int(np.searchsorted(result.t, tr["t_start"] - 1e-12))
+        bound = transient_bound(plant, tr["initial"], tr["target"], float(result.r_load[k]))
+        tr["bound"] = bound
+        tr["bound_ratio"] = tr["settling_1v"] / bound if bound > 0 else math.nan
+        tr["extra"]["bound_ratio_2pct"] = tr["settling_2pct"] / bound if bound > 0 else math.nan
+
+
+# ----------------------------------------------------------------------------- figures
+def _figures(outcome: Outcome, run_dir: Path) -> list[Path]:
+    from .plots import paper as pp
+
+    res = outcome.result
+    if res is None:
+        return []
+    spec = outcome.spec
+    title = spec.title if outcome.status == "ok" else f"{spec.title} [{outcome.status}]"
+    files = [
+        pp.save(pp.voltage_figure(res, title, spec.zooms), run_dir / "voltage.png"),
+    ]
+    q_zoom = (1.7495, 1.76) if spec.mode == "paper" else (1.745, 1.77)
+    if res.t[-1] > q_zoom[0]:
+        files.append(pp.save(pp.reactive_figure(res, title, q_zoom), run_dir / "reactive.png"))
+    else:
+        files.append(pp.save(pp.reactive_figure(res, title, None), run_dir / "reactive.png"))
+    limit = float(outcome.plant.rating.current_peak) if outcome.plant is not None else 32.0
+    files.append(pp.save(pp.actuation_figure(res, title, limit), run_dir / "actuation.png"))
+    return files
+
+
+def _resistance_figures(outcomes: Sequence[Outcome], fig_dir: Path) -> dict[str, Path]:
+    from .plots import paper as pp
+
+    out: dict[str, Path] = {}
+    for mode, title in (
+        ("paper", "Paper mode: R_est and R (Fig. 5)"),
+        ("practical", "Practical mode: R_est and R"),
+    ):
+        runs = [
+            (o.spec.id, o.result)
+            for o in outcomes
+            if o.spec.mode == mode and o.result is not None and "r_est" in o.result.internals
+        ]
+        if runs:
+            path = fig_dir / f"r_est_{mode}.png"
+            out[mode] = pp.save(pp.resistance_figure(runs, title), path)
+    return out
+
+
+# ----------------------------------------------------------------------------- report
+def _ms(x: Any) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "never"
+    return f"{1e3 * float(x):.3g}"
+
+
+def _num(x: Any, digits: int = 4) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "n/a"
+    if isinstance(x, float) and math.isinf(x):
+        return "inf"
+    if abs(float(x)) < 1e-6:
+        return "0"
+    return f"{float(x):.{digits}g}"
+
+
+def _transient_rows(o: Outcome) -> list[str]:
+    a = o.analysis
+    if a is None:
+        return [f"| {o.spec.id} | - | {o.status} | | | | | | | |"]
+    rows = []
+    for name, tr in a["transients"].items():
+        cut = "" if tr.get("complete", True) else " (cut)"
+        over = _num(tr["overshoot"], 3) + (" %" if name == "q_step" else " V")
+        under = _num(tr["undershoot"], 3) + ("" if name == "q_step" else " V")
+        rows.append(
+            f"| {o.spec.id} | {name}{cut} | {_num(tr['initial'])} -> {_num(tr['target'])} | "
+            f"{_ms(tr['settling_2pct'])} | {_ms(tr['settling_1v'])} | {over} | {under} | "
+            f"{_num(tr['peak_duty'], 3)} | {_num(tr['peak_current'], 3)} | "
+            f"{_ms(tr.get('bound'))} / {_num(tr.get('bound_ratio'), 3)} |"
+        )
+    return rows
+
+
+def _report(
+    outcomes: Sequence[Outcome],
+    figs: dict[str, list[Path]],
+    r_figs: dict[str, Path],
+    claims_md: str,
+    out_dir: Path,
+    wall: float,
+) -> str:
+    lines = [
+        "# pwmrect reproduce: Alawode & El Ferik, adaptive backstepping DPC",
+        "",
+        f"pwmrect {__version__}, {_dt.datetime.now(_dt.UTC).strftime('%Y-%m-%d %H:%M UTC')}, "
+        f"total wall time {wall:.1f} s.",
+        "",
+        "**Paper mode** = the paper's controllers with Table I gains on the paper's own model "
+        "(eq:matrixMain as printed), Euler h = 1e-4 s, no modulator, starting from 0 V. "
+        "**Practical mode** = the practical controllers on the physically correct averaged "
+        "plant, RK4, SVPWM linear limit, rating 10 kW / 32 A, start from the 539 V diode "
+        "precharge. P and Q are physical (1.5 factor, amplitude-invariant Park).",
+        "",
+        "## Runs",
+        "",
+        "| run | mode | status | peak abs(D) | peak abs(i) [A] | saturated samples "
+        "| final v_dc [V] | final R_est [ohm] | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        a = o.analysis or {}
+        r_est = "n/a"
+        if o.result is not None and "r_est" in o.result.internals:
+            r_est = _num(float(o.result.internals["r_est"][-1]))
+        lines.append(
+            f"| {o.spec.id} | {o.spec.mode} | {o.status} | {_num(a.get('peak_duty'), 3)} | "
+            f"{_num(a.get('peak_current'), 3)} | {a.get('saturated_samples', 'n/a')} | "
+            f"{_num(a.get('final_v_dc'), 6)} | {r_est} | {o.wall:.2f} |"
+        )
+    lines += [
+        "",
+        "Peak abs(D) at t = 0 in paper mode is the duty the controller asks for at V_o = 0 "
+        "(inverted with the 1 V floor; the model cannot be actuated there).",
+        "",
+        "## Transients",
+        "",
+        "Settling = last exit from the band; 2 % of the target voltage, and +-1 V (Q: 2 % of "
+        "the step, in the 2 % column). Overshoot: beyond the target in the direction of the "
+        "step (Q: % of the step); undershoot: start-up, dip below the target after first "
+        "reaching it; step, excursion against its direction; load step, the dip. Bound: "
+        "physical lower bound on the move (energy / power at the 32 A limit) and our "
+        "+-1 V settling over it (< 1 means faster than physics allows).",
+        "",
+        "| run | transient | from -> to | settle 2 % [ms] | settle +-1 V [ms] | overshoot | "
+        "undershoot | peak abs(D) | peak abs(i) [A] | bound [ms] / ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for o in outcomes:
+        lines += _transient_rows(o)
+    lines += ["", "## R_est", ""]
+    for o in outcomes:
+        if o.analysis is not None and "r_est" in o.analysis:
+            r = o.analysis["r_est"]
+            lines.append(
+                f"- `{o.spec.id}`: before the load step {_num(r['r_est_before'])} ohm "
+                f"(true {_num(r['r_before'])}), at the end {_num(r['r_est_end'])} ohm "
+                f"(true {_num(r['r_true'])}, error {_num(r['error_end_pct'], 3)} %), within 2 % "
+                f"after {_ms(r['t_within_2pct'])} ms; range {_num(r['r_est_min'])} .. "
+                f"{_num(r['r_est_max'])} ohm."
+            )
+        elif o.spec.adaptive:
+            lines.append(f"- `{o.spec.id}`: {o.status}; no estimate after the load step.")
+    for mode, path in r_figs.items():
+        lines += ["", f"![R_est {mode}]({path.relative_to(out_dir).as_posix()})"]
+    for mode, heading in (("paper", "Paper mode figures"), ("practical", "Practical mode figures")):
+        lines += ["", f"## {heading}", ""]
+        for o in outcomes:
+            if o.spec.mode != mode:
+                continue
+            lines += [f"### {o.spec.id} ({o.status})", ""]
+            for p in figs.get(o.spec.id, []):
+                lines.append(f"![{o.spec.id} {p.stem}]({p.relative_to(out_dir).as_posix()})")
+            lines.append("")
+    lines += ["", claims_md.replace("# The paper's claims, measured", "## The paper's claims")]
+    return "\n".join(lines) + "\n"
+
+
+def _print_table(outcomes: Sequence[Outcome], claims: Sequence[Any], out_dir: Path) -> None:
+    try:
+        from rich.console import Console
+        from rich.table import Table
+    except ImportError:  # pragma: no cover - rich is a dependency
+        for o in outcomes:
+            print(o.spec.id, o.status)
+        print(f"results in {out_dir}")
+        return
+    console = Console()
+    table = Table(title="pwmrect reproduce")
+    for col in ("run", "status", "start 2% [ms]", "v* step 2% [ms]", "peak |D|", "peak |i| [A]"):
+        table.add_column(col)
+    for o in outcomes:
+        a = o.analysis
+        tr = a["transients"] if a else {}
+        table.add_row(
+            o.spec.id,
+            o.status if len(o.status) < 48 else o.status[:45] + "...",
+            _ms(tr.get("start", {}).get("settling_2pct")),
+            _ms(tr.get("ref_step", {}).get("settling_2pct")),
+            _num(a.get("peak_duty") if a else None, 3),
+            _num(a.get("peak_current") if a else None, 3),
+        )
+    console.print(table)
+    ctab = Table(title="claims")
+    ctab.add_column("claim")
+    ctab.add_column("verdict")
+    for c in claims:
+        ctab.add_row(c.id, c.verdict if len(c.verdict) < 60 else c.verdict[:57] + "...")
+    console.print(ctab)
+    console.print(f"report: {out_dir / 'report.md'}  claims: {out_dir / 'claims.md'}")
+
+
+def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: float) -> list[Any]:
+    from .io import write_json
+    from .metrics import summary
+
+    figs: dict[str, list[Path]] = {}
+    for o in outcomes:
+        run_dir = stage / o.spec.id
+        run_dir.mkdir(parents=True, exist_ok=True)
+        figs[o.spec.id] = [out_dir / p.relative_to(stage) for p in _figures(o, run_dir)]
+        metrics: dict[str, Any] = {
+            "run": o.spec.id,
+            "preset": o.spec.preset,
+            "mode": o.spec.mode,
+            "controller_overrides": o.spec.controller,
+            "status": o.status,
+            "wall_s": o.wall,
+            "analysis": o.analysis,
+        }
+        if o.result is not None:
+            metrics["controller"] = o.result.metadata.get("controller")
+            metrics["summary"] = summary(o.result)
+        write_json(run_dir / "metrics.json", metrics)
+    fig_dir = stage / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    r_figs = {
+        k: out_dir / v.relative_to(stage) for k, v in _resistance_figures(outcomes, fig_dir).items()
+    }
+    plant = next((o.plant for o in outcomes if o.plant is not None), None)
+    if plant is None:
+        from .params import paper_plant
+
+        plant = paper_plant()
+    claims = build_claims(
+        {o.spec.id: o.analysis for o in outcomes}, plant, {o.spec.id: o.status for o in outcomes}
+    )
+    cmd = claims_markdown(claims)
+    (stage / "claims.md").write_text(cmd, encoding="utf-8")
+    write_json(stage / "claims.json", [c.to_dict() for c in claims])
+    write_json(
+        stage / "summary.json",
+        {o.spec.id: {"status": o.status, "analysis": o.analysis} for o in outcomes},
+    )
+    wall = time.perf_counter() - t_start
+    report = _report(outcomes, figs, r_figs, cmd, out_dir, wall)
+    (stage / "report.md").write_text(report, encoding="utf-8")
+    return claims
+
+
+def reproduce(out_dir: Path) -> int:
+    """Run every :data:`RUNS` entry, write figures, metrics, claims and ``report.md``.
+
+    Returns 0 (the exit status): diverged or skipped runs are results, reported as such.
+    """
+    from .io import atomic_output
+
+    t_start = time.perf_counter()
+    out_dir = Path(out_dir)
+    outcomes = [run_spec(spec) for spec in RUNS]
+    with atomic_output(out_dir) as stage:
+        claims = _write_all(outcomes, stage, out_dir, t_start)
+    _print_table(outcomes, claims, out_dir)
+    return 0
+
+
+# ----------------------------------------------------------------------------- golden files
+#: the golden scenario: the section VI scenario compressed into 0.3 s
+GOLDEN_T_END = 0.3
+GOLDEN_DECIMATE = 10
+GOLDEN_RUNS = ("bsc", "adaptive-code")
+
+
+def golden_results() -> dict[str, Result]:
+    """Paper-mode traces of the golden regression (deterministic: no randomness anywhere).
+
+    Section VI's scenario compressed into 0.3 s: start from 0 V, v_dc* 1000 -> 800 V at 0.1 s,
+    Q* 0 -> 5 kvar at 0.2 s; the adaptive run (law "code") adds R 200 -> 100 ohm at 0.15 s.
+    Paper model, Euler, h = 1e-4 s, Table I gains.
+    """
+    from .control.backstepping import PaperAdaptiveController, PaperBacksteppingController
+    from .params import paper_plant
+    from .sim.options import Environment, InitialState, References, SimOptions, StepProfile
+    from .sim.simulate import simulate
+
+    plant = paper_plant()
+    refs = References(
+        v_dc=StepProfile(1000.0, ((0.1, 800.0),), "references.vdc_ref"),
+        q=StepProfile(0.0, ((0.2, 5000.0),), "references.q_ref"),
+    )
+    opts = SimOptions(
+        t_end=GOLDEN_T_END, ts=1e-4, integrator="euler", model="paper", modulation="none"
+    )
+    init = InitialState(v_dc=0.0)
+    out = {"bsc": simulate(plant, PaperBacksteppingController(plant), refs, opts, initial=init)}
+    env = Environment(load_resistance=StepProfile(200.0, ((0.15, 100.0),), "load.resistance"))
+    out["adaptive-code"] = simulate(
+        plant,
+        PaperAdaptiveController(plant, adaptive_law="code"),
+        refs,
+        opts,
+        environment=env,
+        initial=init,
+    )
+    return out
+
+
+def golden_columns(result: Result) -> dict[str, np.ndarray]:
+    """The decimated columns stored in a golden file (every ``GOLDEN_DECIMATE``-th sample)."""
+    cols = dict(result.columns())
+    cols["d_d_command"] = result.d_d_command
+    cols["d_q_command"] = result.d_q_command
+    return {k: np.asarray(v, dtype=np.float64)[::GOLDEN_DECIMATE] for k, v in cols.items()}
+
+
+def regenerate_golden(directory: Path) -> list[Path]:
+    """Write ``golden_paper_<run>.csv`` into ``directory`` with a provenance header line."""
+    import numba
+
+    directory.mkdir(parents=True, exist_ok=True)
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+    paths = []
+    for name, res in golden_results().items():
+        cols = golden_columns(res)
+        path = directory / f"golden_paper_{name}.csv"
+        header = (
+            "# provenance: python -m pwmrect.reproduce --regenerate-golden; "
+            f"pwmrect {__version__}; "
+            f"numpy {np.__version__}; numba {numba.__version__}; {stamp}; "
+            "deterministic (no randomness); see pwmrect.reproduce.golden_results"
+        )
+        table = np.column_stack(list(cols.values()))
+        with path.open("w", encoding="utf-8") as fh:
+            fh.write(header + "\n")
+            fh.write(",".join(cols) + "\n")
+            np.savetxt(fh, table, fmt="%.17g", delimiter=",")
+        paths.append(path)
+    return paths
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m pwmrect.reproduce [--out DIR] [--regenerate-golden [DIR]]``."""
+    parser = argparse.ArgumentParser(prog="python -m pwmrect.reproduce", description=__doc__)
+    parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
+    parser.add_argument(
+        "--regenerate-golden",
+        nargs="?",
+        const=Path("tests/data"),
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="rewrite the golden paper-mode traces (default tests/data) and exit",
+    )
+    args = parser.parse_args(argv)
+    if args.regenerate_golden is not None:
+        for p in regenerate_golden(args.regenerate_golden):
+            print(p)
+        return 0
+    return reproduce(args.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
