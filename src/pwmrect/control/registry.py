@@ -90,6 +90,53 @@ def _adaptive_bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller
     )
 
 
+def _practical(kind: str) -> Factory:
+    """Factory of a practical design (control/practical.py); every design constant overridable.
+
+    Keys (flat in the ``[controller]`` table): the fields of PracticalGains (k_v, k_s, k_q, k_i,
+    coupling), TrajectoryDesign (power_margin, power_slew, gain, brake_fraction, q_bandwidth,
+    id_filter_bandwidth, startup_iq, startup_until, assist_bandwidth, modulation_margin),
+    LimitDesign (current_limit [default: rating], virtual_current_fraction, duty_limit), the
+    assumed ``load_resistance`` (bsc) or EstimatorDesign (r_min, r_max, r_initial, bandwidth,
+    damping, gamma) for the adaptive designs.
+    """
+
+    def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
+        from dataclasses import asdict
+
+        from . import practical as pr
+
+        gains = asdict(pr.default_gains(kind))
+        traj = asdict(pr.TrajectoryDesign())
+        lim = asdict(pr.LimitDesign(current_limit=plant.rating.current_peak))
+        est = asdict(pr.EstimatorDesign(r_initial=plant.load.resistance))
+        allowed: dict[str, Any] = {**gains, **traj, **lim}
+        if kind == "bsc":
+            allowed["load_resistance"] = plant.load.resistance
+        else:
+            allowed.update(est)
+        cfg = take(table, allowed)
+        try:
+            g = pr.PracticalGains(**{k: cfg[k] for k in gains})
+            tr = pr.TrajectoryDesign(**{k: cfg[k] for k in traj})
+            li = pr.LimitDesign(**{k: cfg[k] for k in lim})
+            if kind == "bsc":
+                return pr.PracticalBacksteppingController(
+                    plant, g, tr, li, load_resistance=cfg["load_resistance"]
+                )
+            es = pr.EstimatorDesign(**{k: cfg[k] for k in est})
+        except ParameterError as exc:
+            raise exc.prefixed("controller") from None
+        cls = (
+            pr.PracticalAdaptiveController
+            if kind == "adaptive-bsc"
+            else pr.LoadIdentifyingController
+        )
+        return cls(plant, g, tr, li, es)
+
+    return factory
+
+
 def _not_yet(kind: str, mode: str) -> Factory:
     def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
         raise NotImplementedYet(f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet")
@@ -102,9 +149,9 @@ FACTORIES: dict[tuple[str, str], Factory] = {
     ("open-loop", "any"): _open_loop,
     ("bsc", "paper"): _bsc_paper,
     ("adaptive-bsc", "paper"): _adaptive_bsc_paper,
-    ("bsc", "practical"): _not_yet("bsc", "practical"),
-    ("adaptive-bsc", "practical"): _not_yet("adaptive-bsc", "practical"),
-    ("load-identifying-bsc", "practical"): _not_yet("load-identifying-bsc", "practical"),
+    ("bsc", "practical"): _practical("bsc"),
+    ("adaptive-bsc", "practical"): _practical("adaptive-bsc"),
+    ("load-identifying-bsc", "practical"): _practical("load-identifying-bsc"),
 }
 
 
