@@ -1,22 +1,779 @@
-"""Switching-level model of the bridge (abc frame). Placeholder until issue 4 lands.
+"""Switching-level model of the two-level bridge rectifier in the abc frame.
 
-The compiled loop calls :func:`advance` to move the switched circuit over one controller
-sample. State ``x = (i_a, i_b, i_c, v_dc)``.
+Circuit
+-------
+A star-connected grid with neutral N, ``e_k = E sin(w t - k 120 deg) = E cos(theta - k 120 deg)``
+(``theta`` the synchronous-frame angle of :mod:`pwmrect.frames`), a series ``r``, ``L`` per phase
+and a two-level bridge of six switches with antiparallel diodes feeding the DC capacitor ``C``
+and the load conductance ``g = 1/R``. Three wires: ``i_a + i_b + i_c = 0`` (currents flow from the
+grid into the bridge). State ``x = (i_a [A], i_b [A], i_c [A], v_dc [V])``.
+
+Each leg k is in one of these conduction states:
+
+* upper gate on: pole at the positive rail, ``u_k = 1`` (upper diode for ``i_k > 0``, upper switch
+  for ``i_k < 0``); lower gate on: ``u_k = 0`` (lower switch for ``i_k > 0``, lower diode else);
+* both gates off (dead time, blocked bridge): the current direction picks the diode,
+  ``i_k > 0 -> u_k = 1``, ``i_k < 0 -> u_k = 0``; a leg whose current reaches zero while its gates
+  are off stays OPEN (``i_k = 0``) until its floating pole voltage leaves ``[0, v_dc]`` and forward
+  biases a diode. With all gates off the bridge is a diode rectifier (discontinuous conduction
+  included): it charges C towards the peak line voltage ``sqrt(3) E``.
+
+With ``V_n`` the potential of the negative rail against N, the pole of a conducting leg sits at
+``u_k v_dc + R_k i_k`` above the negative rail (``R_k`` the on-resistance of the conducting device,
+switch ``R_sw`` or diode ``R_d``, default 0), and
+
+    L di_k/dt = w_k - V_n,   w_k = e_k - (r + R_k) i_k - u_k v_dc,   V_n = mean of w over the
+                                                                     conducting legs
+    C dv_dc/dt = sum_k u_k i_k - g v_dc          (conducting legs only)
+
+(with all three legs conducting ``-V_n`` is the mean pole voltage, the converter's neutral-point
+voltage). An open leg has ``di_k/dt = 0`` and floats at ``e_k - V_n``; with fewer than two legs
+conducting no current flows.
+
+Integration: event location
+---------------------------
+Every sampling interval is split at the gate edges of :func:`pwmrect.modulation.pwm.
+interval_events` (natural-sampling crossings solved to 1e-12 s, dead-time edges exact), so the
+switching edges are resolved EXACTLY. Between edges the circuit is linear with a fixed
+topology and is integrated by classical RK4 with steps of at most ``max_step``
+(default 1e-5 s; the segments between edges are ~15 us at 10 kHz and the fastest time constant of
+the circuit, ``sqrt(L C) = 6.3 ms``, is far longer, so the RK4 truncation error is ~1e-12
+relative). Diode turn-off (the current of a leg with both gates off reaching zero) and diode
+turn-on of an open leg (its floating pole voltage reaching a rail) are located inside a step by a
+bracketed Illinois iteration on the RK4 step length, to 1e-11 s. The measured error is in
+tests/test_switching.py (convergence against a reference at ``max_step`` / 16 and the located
+diode-bridge commutation instants).
+
+Modulator memory
+----------------
+The parameter vector ``p`` (:func:`setup`) holds the constants and, in its tail, the modulator's
+memory between sampling intervals (gate states, pending dead-time turn-ons); :func:`setup` builds
+it fresh for every simulation.
 """
 
 from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .._jit import jit
+from ..errors import ParameterError
+from ..modulation import pwm
+from ..params import PlantParams, check_positive
+
+FloatArray = NDArray[np.float64]
 
 STATE_NAMES = ("i_a", "i_b", "i_c", "v_dc")
+
+#: columns of the fine waveform buffer; pole voltages are measured from the negative DC rail and
+#: hold over the step ENDING at ``t`` (plot them with ``drawstyle="steps-pre"``)
+FINE_COLUMNS = ("t", "i_a", "i_b", "i_c", "v_dc", "v_pole_a", "v_pole_b", "v_pole_c")
+N_FINE = len(FINE_COLUMNS)
+
+TWO_PI_3 = 2.0 * math.pi / 3.0
+
+# parameter vector layout
+P_L, P_R, P_C, P_RSW, P_RD, P_FC, P_DEAD, P_MOD, P_MAXSTEP = range(9)
+P_REC, P_REC_T0, P_REC_T1, P_DECIM, P_T_ENABLE = range(9, 14)
+P_MEM = 16
+N_P = P_MEM + pwm.MEM_SIZE
+
+#: bracket width of the located diode events [s]
+EVENT_TOLERANCE = 1e-11
+#: guard against a runaway event loop inside one segment
+_MAX_STEPS_PER_SEGMENT = 100000
+
+
+# --------------------------------------------------------------------------------------------
+# options
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SwitchingOptions:
+    """Options of the switching plant (scenario table ``[switching]``).
+
+    Parameters
+    ----------
+    carrier_frequency : float
+        Triangular carrier frequency f_c [Hz], default 10e3.
+    update : {"single", "double"}
+        Controller samples per carrier period: one (at the valleys, ``sim.ts = 1/f_c``) or two
+        (valleys and peaks, ``sim.ts = 1/(2 f_c)``).
+    dead_time : float
+        Turn-on delay of every switch [s], in ``[0, 1/(4 f_c))``; default 0.
+    switch_resistance, diode_resistance : float
+        On-resistance of a conducting switch / diode [ohm], >= 0; default 0 (ideal).
+    max_step : float
+        Largest RK4 step between switching edges [s], in ``(0, 1e-4]``; default 1e-5.
+    record : "samples" or "all" or (t0, t1)
+        Fine waveforms: none (the trace at the sampling instants only), every integration
+        step, or every step with ``t0 <= t <= t1`` [s].
+    record_decimation : int
+        Keep one recorded step in this many (>= 1).
+    gates_enabled_at : float
+        The bridge is blocked (all gates off: a diode rectifier) before the first sampling
+        instant at or after this time [s]; default 0 (enabled from the start).
+    """
+
+    carrier_frequency: float = 10e3
+    update: str = "single"
+    dead_time: float = 0.0
+    switch_resistance: float = 0.0
+    diode_resistance: float = 0.0
+    max_step: float = 1e-5
+    record: str | tuple[float, float] = "samples"
+    record_decimation: int = 1
+    gates_enabled_at: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("carrier_frequency", self.carrier_frequency, "Hz")
+        object.__setattr__(self, "carrier_frequency", float(self.carrier_frequency))
+        if self.update not in ("single", "double"):
+            raise ParameterError("update", f"must be 'single' or 'double', got {self.update!r}")
+        for name, hi in (
+            ("dead_time", 0.25 / self.carrier_frequency),
+            ("switch_resistance", math.inf),
+            ("diode_resistance", math.inf),
+            ("gates_enabled_at", math.inf),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(name, f"expected a number, got {value!r}")
+            if not (math.isfinite(value) and 0.0 <= value < hi) and not (
+                hi == math.inf and value == 0.0
+            ):
+                raise ParameterError(name, f"must be finite, >= 0 and < {hi:g}, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        check_positive("max_step", self.max_step, "s")
+        if self.max_step > 1e-4:
+            raise ParameterError("max_step", f"must be <= 1e-4 [s], got {self.max_step!r}")
+        object.__setattr__(self, "max_step", float(self.max_step))
+        rec = self.record
+        if isinstance(rec, list | tuple):
+            if len(rec) != 2 or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                for v in rec
+            ):
+                raise ParameterError("record", f"a window must be [t0, t1] in s, got {rec!r}")
+            t0, t1 = float(rec[0]), float(rec[1])
+            if not 0.0 <= t0 < t1:
+                raise ParameterError("record", f"window needs 0 <= t0 < t1, got {rec!r}")
+            object.__setattr__(self, "record", (t0, t1))
+        elif rec not in ("samples", "all"):
+            raise ParameterError(
+                "record", f"must be 'samples', 'all' or a window [t0, t1], got {rec!r}"
+            )
+        dec = self.record_decimation
+        if isinstance(dec, bool) or not isinstance(dec, int) or dec < 1:
+            raise ParameterError("record_decimation", f"must be an integer >= 1, got {dec!r}")
+
+    @property
+    def sample_period(self) -> float:
+        """The controller sampling period this carrier requires, ``1/f_c`` or ``1/(2 f_c)`` [s]."""
+        return pwm.sample_period(self.carrier_frequency, self.update)
+
+    @classmethod
+    def from_table(cls, table: dict[str, Any]) -> SwitchingOptions:
+        """From a scenario's ``[switching]`` table; errors name ``switching.<key>``."""
+        names = {f.name for f in fields(cls)}
+        for key in table:
+            if key not in names:
+                raise ParameterError(
+                    f"switching.{key}", f"unknown key; allowed keys are {sorted(names)}"
+                )
+        try:
+            return cls(**table)
+        except ParameterError as exc:
+            raise exc.prefixed("switching") from None
+
+    def with_(self, **changes: Any) -> SwitchingOptions:
+        """A copy with ``changes`` applied (validated again)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+def _coerce(options: Any) -> SwitchingOptions:
+    if options is None:
+        return SwitchingOptions()
+    if isinstance(options, SwitchingOptions):
+        return options
+    if isinstance(options, dict):
+        return SwitchingOptions.from_table(options)
+    raise ParameterError("switching", f"expected SwitchingOptions or a table, got {options!r}")
+
+
+def setup(
+    params: PlantParams,
+    initial: Any,
+    v0: float,
+    switching_options: Any,
+    sim_options: Any = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Parameter vector and initial state of the switching plant.
+
+    Parameters
+    ----------
+    params : PlantParams
+    initial : InitialState
+        dq currents [A] (converted to abc at ``theta = -pi/2``, t = 0).
+    v0 : float
+        Initial DC voltage [V].
+    switching_options : SwitchingOptions or dict or None
+    sim_options : SimOptions, optional
+        Checked for consistency: ``sim.ts`` must be the carrier-synchronous sampling period and
+        ``sim.modulation`` must be "svpwm" or "spwm".
+
+    Returns
+    -------
+    p : ndarray, shape (N_P,)
+    x0 : ndarray, shape (4,)
+        ``(i_a, i_b, i_c, v_dc)``.
+    """
+    opt = _coerce(switching_options)
+    mod = "svpwm"
+    if sim_options is not None:
+        mod = sim_options.modulation
+        if mod == "none":
+            raise ParameterError(
+                "sim.modulation", "model 'switching' needs a PWM: 'svpwm' or 'spwm', not 'none'"
+            )
+        ts_req = opt.sample_period
+        if abs(sim_options.ts - ts_req) > 1e-9 * ts_req:
+            raise ParameterError(
+                "sim.ts",
+                f"must equal the carrier-synchronous period {ts_req:g} s "
+                f"({opt.update} update at f_c = {opt.carrier_frequency:g} Hz), got "
+                f"{sim_options.ts:g} s",
+            )
+    p = np.zeros(N_P)
+    p[P_L] = params.filter.inductance
+    p[P_R] = params.filter.resistance
+    p[P_C] = params.dc_link.capacitance
+    p[P_RSW] = opt.switch_resistance
+    p[P_RD] = opt.diode_resistance
+    p[P_FC] = opt.carrier_frequency
+    p[P_DEAD] = opt.dead_time
+    p[P_MOD] = pwm.kind_code(mod)
+    p[P_MAXSTEP] = opt.max_step
+    if opt.record == "samples":
+        p[P_REC] = 0.0
+    else:
+        p[P_REC] = 1.0
+        t0, t1 = opt.record if isinstance(opt.record, tuple) else (0.0, math.inf)
+        p[P_REC_T0] = t0
+        p[P_REC_T1] = t1
+    p[P_DECIM] = opt.record_decimation
+    p[P_T_ENABLE] = opt.gates_enabled_at
+    p[P_MEM:] = pwm.new_memory()
+    th = -0.5 * math.pi
+    x0 = np.empty(4)
+    for k in range(3):
+        x0[k] = initial.i_d * math.cos(th - k * TWO_PI_3) - initial.i_q * math.sin(
+            th - k * TWO_PI_3
+        )
+    x0[3] = v0
+    return p, x0
+
+
+def fine_buffer(switching_options: Any, n: int, ts: float) -> tuple[FloatArray, NDArray[np.int64]]:
+    """Allocate the fine waveform buffer for ``n`` sampling intervals of ``ts`` [s].
+
+    Returns
+    -------
+    fine : ndarray, shape (capacity, 8)
+        Rows :data:`FINE_COLUMNS`.
+    fine_count : ndarray of int64, shape (3,)
+        ``(rows written, decimation counter, rows dropped for lack of room)``.
+    """
+    opt = _coerce(switching_options)
+    count = np.zeros(3, dtype=np.int64)
+    if opt.record == "samples":
+        return np.zeros((1, N_FINE)), count
+    t_end = n * ts
+    t0, t1 = opt.record if isinstance(opt.record, tuple) else (0.0, t_end)
+    t1 = min(t1, t_end)
+    n_int = max(0, int(math.ceil((t1 - t0) / ts)) + 2)
+    per = int(math.ceil(ts / opt.max_step)) + pwm.MAX_EVENTS + 12
+    cap = n_int * per // opt.record_decimation + 16
+    if cap * N_FINE * 8 > 4e9:
+        raise ParameterError(
+            "switching.record",
+            f"the window needs {cap * N_FINE * 8 / 1e9:.1f} GB; shorten it or raise "
+            "switching.record_decimation",
+        )
+    return np.zeros((cap, N_FINE)), count
+
+
+def waveforms_from_buffer(
+    fine: FloatArray, fine_count: NDArray[np.int64]
+) -> dict[str, FloatArray] | None:
+    """The recorded fine waveforms as named columns (:data:`FINE_COLUMNS`), or None."""
+    m = int(fine_count[0])
+    if m == 0:
+        return None
+    if fine_count[2] > 0:
+        warnings.warn(
+            f"switching waveform buffer full: {int(fine_count[2])} steps not recorded",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    return {name: fine[:m, j].copy() for j, name in enumerate(FINE_COLUMNS)}
+
+
+# --------------------------------------------------------------------------------------------
+# compiled circuit
+# --------------------------------------------------------------------------------------------
+@jit
+def _grid(
+    e_amp: float, theta0: float, omega: float, t0: float, t: float
+) -> tuple[float, float, float]:
+    th = theta0 + omega * (t - t0)
+    return e_amp * math.cos(th), e_amp * math.cos(th - TWO_PI_3), e_amp * math.cos(th + TWO_PI_3)
+
+
+@jit
+def _deriv(
+    ia: float,
+    ib: float,
+    ic: float,
+    v: float,
+    ea: float,
+    eb: float,
+    ec: float,
+    topo: FloatArray,
+    L: float,
+    r: float,
+    C: float,
+    g: float,
+) -> tuple[float, float, float, float]:
+    """Derivatives for the topology ``topo = (c_a, c_b, c_c, u_a, u_b, u_c, R_a, R_b, R_c)``."""
+    ca, cb, cc = topo[0], topo[1], topo[2]
+    ua, ub, uc = topo[3], topo[4], topo[5]
+    wa = ea - (r + topo[6]) * ia - ua * v
+    wb = eb - (r + topo[7]) * ib - ub * v
+    wc = ec - (r + topo[8]) * ic - uc * v
+    n = ca + cb + cc
+    da = 0.0
+    db = 0.0
+    dc = 0.0
+    if n == 3.0:
+        vn = (wa + wb + wc) / 3.0
+        da = (wa - vn) / L
+        db = (wb - vn) / L
+        dc = (wc - vn) / L
+    elif n == 2.0:
+        if ca == 0.0:
+            db = 0.5 * (wb - wc) / L
+            dc = -db
+        elif cb == 0.0:
+            da = 0.5 * (wa - wc) / L
+            dc = -da
+        else:
+            da = 0.5 * (wa - wb) / L
+            db = -da
+    idc = 0.0
+    if n >= 2.0:
+        idc = ca * ua * ia + cb * ub * ib + cc * uc * ic
+    return da, db, dc, (idc - g * v) / C
+
+
+@jit
+def _neg_rail(
+    ia: float,
+    ib: float,
+    ic: float,
+    v: float,
+    ea: float,
+    eb: float,
+    ec: float,
+    topo: FloatArray,
+    r: float,
+) -> float:
+    """Potential V_n of the negative rail against the grid neutral [V]."""
+    ca, cb, cc = topo[0], topo[1], topo[2]
+    wa = ea - (r + topo[6]) * ia - topo[3] * v
+    wb = eb - (r + topo[7]) * ib - topo[4] * v
+    wc = ec - (r + topo[8]) * ic - topo[5] * v
+    n = ca + cb + cc
+    if n == 0.0:
+        return 0.5 * (max(ea, max(eb, ec)) + min(ea, min(eb, ec))) - 0.5 * v
+    return (ca * wa + cb * wb + cc * wc) / n
+
+
+@jit
+def _violation(
+    ia: float,
+    ib: float,
+    ic: float,
+    v: float,
+    ea: float,
+    eb: float,
+    ec: float,
+    topo: FloatArray,
+    r: float,
+) -> float:
+    """How far the open legs' floating poles are outside ``[0, v_dc]`` (> 0: a diode turns on)."""
+    n = topo[0] + topo[1] + topo[2]
+    if n == 3.0:
+        return -math.inf
+    if n == 0.0:
+        return max(ea, max(eb, ec)) - min(ea, min(eb, ec)) - v
+    vn = _neg_rail(ia, ib, ic, v, ea, eb, ec, topo, r)
+    worst = -math.inf
+    if topo[0] == 0.0:
+        vf = ea - vn
+        worst = max(worst, max(vf - v, -vf))
+    if topo[1] == 0.0:
+        vf = eb - vn
+        worst = max(worst, max(vf - v, -vf))
+    if topo[2] == 0.0:
+        vf = ec - vn
+        worst = max(worst, max(vf - v, -vf))
+    return worst
+
+
+@jit
+def _topology(
+    x: FloatArray,
+    ea: float,
+    eb: float,
+    ec: float,
+    gates: FloatArray,
+    p: FloatArray,
+    g: float,
+    topo: FloatArray,
+    trial: FloatArray,
+) -> None:
+    """Conduction state of the three legs (writes ``topo``) given gates, currents and voltages.
+
+    Legs with both gates off and zero current are resolved by trying open / upper diode /
+    lower diode for each and keeping the consistent combination (upper-diode legs with
+    ``di/dt > 0``, lower-diode legs with ``di/dt < 0``, open legs with their floating pole inside
+    ``[0, v_dc]``); ties go to the fewest conducting legs.
+    """
+    L, r, C, rsw, rd = p[P_L], p[P_R], p[P_C], p[P_RSW], p[P_RD]
+    v = x[3]
+    cand0 = -1
+    cand1 = -1
+    cand2 = -1
+    nz = 0
+    for k in range(3):
+        i = x[k]
+        if gates[k] != 0.0:
+            topo[k] = 1.0
+            topo[3 + k] = 1.0
+            topo[6 + k] = rd if i > 0.0 else rsw
+        elif gates[3 + k] != 0.0:
+            topo[k] = 1.0
+            topo[3 + k] = 0.0
+            topo[6 + k] = rsw if i > 0.0 else rd
+        elif i > 0.0:
+            topo[k] = 1.0
+            topo[3 + k] = 1.0
+            topo[6 + k] = rd
+        elif i < 0.0:
+            topo[k] = 1.0
+            topo[3 + k] = 0.0
+            topo[6 + k] = rd
+        else:
+            topo[k] = 0.0
+            topo[3 + k] = 0.0
+            topo[6 + k] = rd
+            if nz == 0:
+                cand0 = k
+            elif nz == 1:
+                cand1 = k
+            else:
+                cand2 = k
+            nz += 1
+    if nz == 0:
+        return
+    best_cost = math.inf
+    best_n = 10
+    best = 0
+    n_comb = 3**nz
+    for a in range(n_comb):
+        for j in range(9):
+            trial[j] = topo[j]
+        code = a
+        n_assigned = 0
+        for c in range(nz):
+            k = cand0 if c == 0 else (cand1 if c == 1 else cand2)
+            digit = code % 3
+            code //= 3
+            if digit != 0:
+                trial[k] = 1.0
+                trial[3 + k] = 1.0 if digit == 1 else 0.0
+                n_assigned += 1
+        n_cond = trial[0] + trial[1] + trial[2]
+        if n_cond == 1.0 and n_assigned == 1:
+            continue  # a single diode cannot carry current alone
+        da, db, dc, _ = _deriv(x[0], x[1], x[2], v, ea, eb, ec, trial, L, r, C, g)
+        cost = max(0.0, _violation(x[0], x[1], x[2], v, ea, eb, ec, trial, r))
+        code = a
+        for c in range(nz):
+            k = cand0 if c == 0 else (cand1 if c == 1 else cand2)
+            digit = code % 3
+            code //= 3
+            dk = da if k == 0 else (db if k == 1 else dc)
+            if digit == 1:
+                cost += max(0.0, -L * dk)
+            elif digit == 2:
+                cost += max(0.0, L * dk)
+        if cost < best_cost or (cost == best_cost and n_assigned < best_n):
+            best_cost = cost
+            best_n = n_assigned
+            best = a
+    code = best
+    for c in range(nz):
+        k = cand0 if c == 0 else (cand1 if c == 1 else cand2)
+        digit = code % 3
+        code //= 3
+        if digit != 0:
+            topo[k] = 1.0
+            topo[3 + k] = 1.0 if digit == 1 else 0.0
+
+
+@jit
+def _rk4(
+    x: FloatArray,
+    t: float,
+    h: float,
+    topo: FloatArray,
+    p: FloatArray,
+    e_amp: float,
+    theta0: float,
+    omega: float,
+    t0: float,
+    g: float,
+    out: FloatArray,
+) -> None:
+    """One classical RK4 step of length ``h`` from ``(t, x)`` with a fixed topology."""
+    L, r, C = p[P_L], p[P_R], p[P_C]
+    ia, ib, ic, v = x[0], x[1], x[2], x[3]
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+    k1 = _deriv(ia, ib, ic, v, ea, eb, ec, topo, L, r, C, g)
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t + 0.5 * h)
+    k2 = _deriv(
+        ia + 0.5 * h * k1[0],
+        ib + 0.5 * h * k1[1],
+        ic + 0.5 * h * k1[2],
+        v + 0.5 * h * k1[3],
+        ea,
+        eb,
+        ec,
+        topo,
+        L,
+        r,
+        C,
+        g,
+    )
+    k3 = _deriv(
+        ia + 0.5 * h * k2[0],
+        ib + 0.5 * h * k2[1],
+        ic + 0.5 * h * k2[2],
+        v + 0.5 * h * k2[3],
+        ea,
+        eb,
+        ec,
+        topo,
+        L,
+        r,
+        C,
+        g,
+    )
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t + h)
+    k4 = _deriv(
+        ia + h * k3[0], ib + h * k3[1], ic + h * k3[2], v + h * k3[3], ea, eb, ec, topo, L, r, C, g
+    )
+    s = h / 6.0
+    out[0] = ia + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+    out[1] = ib + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+    out[2] = ic + s * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+    out[3] = v + s * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3])
+    # open legs carry exactly zero current
+    for k in range(3):
+        if topo[k] == 0.0:
+            out[k] = 0.0
+
+
+@jit
+def _event_value(
+    which: int,
+    sign: float,
+    y: FloatArray,
+    t: float,
+    topo: FloatArray,
+    p: FloatArray,
+    e_amp: float,
+    theta0: float,
+    omega: float,
+    t0: float,
+) -> float:
+    """> 0 while no event: ``which`` 0..2 a leg current keeping its sign, 3 the open legs."""
+    if which < 3:
+        return sign * y[which]
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+    return -_violation(y[0], y[1], y[2], y[3], ea, eb, ec, topo, p[P_R])
+
+
+@jit
+def _record(
+    t: float,
+    x: FloatArray,
+    topo: FloatArray,
+    p: FloatArray,
+    e_amp: float,
+    theta0: float,
+    omega: float,
+    t0: float,
+    fine: FloatArray,
+    fine_count: NDArray[np.int64],
+) -> None:
+    if p[P_REC] == 0.0 or t < p[P_REC_T0] or t > p[P_REC_T1]:
+        return
+    fine_count[1] += 1
+    if fine_count[1] < p[P_DECIM]:
+        return
+    fine_count[1] = 0
+    m = fine_count[0]
+    if m >= fine.shape[0]:
+        fine_count[2] += 1
+        return
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+    v = x[3]
+    vn = _neg_rail(x[0], x[1], x[2], v, ea, eb, ec, topo, p[P_R])
+    fine[m, 0] = t
+    for k in range(4):
+        fine[m, 1 + k] = x[k]
+    for k in range(3):
+        e = ea if k == 0 else (eb if k == 1 else ec)
+        if topo[k] != 0.0:
+            fine[m, 5 + k] = topo[3 + k] * v + topo[6 + k] * x[k]
+        else:
+            fine[m, 5 + k] = e - vn
+    fine_count[0] = m + 1
+
+
+@jit
+def _segment(
+    x: FloatArray,
+    t_start: float,
+    t_stop: float,
+    gates: FloatArray,
+    p: FloatArray,
+    e_amp: float,
+    theta0: float,
+    omega: float,
+    t0: float,
+    g: float,
+    fine: FloatArray,
+    fine_count: NDArray[np.int64],
+    topo: FloatArray,
+    trial: FloatArray,
+    y: FloatArray,
+) -> None:
+    """Integrate the circuit over ``[t_start, t_stop]`` with constant gates, locating diode
+    turn-off (zero current of a gate-off leg) and turn-on (open leg reaching a rail)."""
+    h_max = p[P_MAXSTEP]
+    unequal = p[P_RSW] != p[P_RD]
+    t = t_start
+    ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+    _topology(x, ea, eb, ec, gates, p, g, topo, trial)
+    for _ in range(_MAX_STEPS_PER_SEGMENT):
+        rem = t_stop - t
+        if rem <= 1e-15 * (1.0 + abs(t_stop)):
+            break
+        h = h_max if h_max < rem else rem
+        _rk4(x, t, h, topo, p, e_amp, theta0, omega, t0, g, y)
+        # which events fired over the step?
+        tau = h
+        fired = -1
+        for which in range(4):
+            if which < 3:
+                i0 = x[which]
+                if topo[which] == 0.0 or i0 == 0.0:
+                    continue
+                blocked = gates[which] == 0.0 and gates[3 + which] == 0.0
+                if not (blocked or unequal):
+                    continue
+                sign = 1.0 if i0 > 0.0 else -1.0
+                if sign * y[which] > 0.0:
+                    continue
+            else:
+                if topo[0] + topo[1] + topo[2] == 3.0:
+                    continue
+                sign = 1.0
+                if _event_value(3, sign, y, t + h, topo, p, e_amp, theta0, omega, t0) >= 0.0:
+                    continue
+                if _event_value(3, sign, x, t, topo, p, e_amp, theta0, omega, t0) < 0.0:
+                    continue  # already violated at the start: the topology is the best one
+            # locate the event: Illinois on the step length, value > 0 at lo, <= 0 at hi
+            lo = 0.0
+            hi = h
+            glo = _event_value(which, sign, x, t, topo, p, e_amp, theta0, omega, t0)
+            ghi = _event_value(which, sign, y, t + h, topo, p, e_amp, theta0, omega, t0)
+            side = 0
+            for _it in range(100):
+                if hi - lo <= EVENT_TOLERANCE:
+                    break
+                mid = (lo * ghi - hi * glo) / (ghi - glo) if ghi != glo else 0.5 * (lo + hi)
+                if not (lo < mid < hi):
+                    mid = 0.5 * (lo + hi)
+                _rk4(x, t, mid, topo, p, e_amp, theta0, omega, t0, g, trial)
+                gm = _event_value(which, sign, trial, t + mid, topo, p, e_amp, theta0, omega, t0)
+                if gm > 0.0:
+                    lo = mid
+                    glo = gm
+                    if side == 1:
+                        ghi *= 0.5
+                    side = 1
+                else:
+                    hi = mid
+                    ghi = gm
+                    if side == -1:
+                        glo *= 0.5
+                    side = -1
+            if hi < tau:
+                tau = hi
+                fired = which
+        if fired >= 0:
+            if tau < h:
+                _rk4(x, t, tau, topo, p, e_amp, theta0, omega, t0, g, y)
+            t = t + tau
+        else:
+            t = t_stop if h == rem else t + h
+        for k in range(4):
+            x[k] = y[k]
+        if fired >= 0 and fired < 3 and gates[fired] == 0.0 and gates[3 + fired] == 0.0:
+            # diode turn-off: the leg opens at exactly zero current; restore KCL
+            x[fired] = 0.0
+            n_nonzero = 0
+            for k in range(3):
+                if x[k] != 0.0:
+                    n_nonzero += 1
+            if n_nonzero == 1:
+                for k in range(3):
+                    x[k] = 0.0
+            elif n_nonzero == 2:
+                res = 0.5 * (x[0] + x[1] + x[2])
+                for k in range(3):
+                    if x[k] != 0.0:
+                        x[k] -= res
+        _record(t, x, topo, p, e_amp, theta0, omega, t0, fine, fine_count)
+        if fired >= 0:
+            ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+            _topology(x, ea, eb, ec, gates, p, g, topo, trial)
 
 
 @jit
 def advance(
-    x: NDArray[np.float64],
+    x: FloatArray,
     d_d: float,
     d_q: float,
     t0: float,
@@ -25,10 +782,93 @@ def advance(
     e_amp: float,
     omega: float,
     g_load: float,
-    p: NDArray[np.float64],
-    fine: NDArray[np.float64],
+    p: FloatArray,
+    fine: FloatArray,
     fine_count: NDArray[np.int64],
 ) -> None:
-    """Advance the switched circuit over ``[t0, t0 + ts]`` (not implemented yet: NaN state)."""
-    for i in range(x.shape[0]):
-        x[i] = np.nan
+    """Advance the switched circuit over one sampling interval ``[t0, t0 + ts]`` in place.
+
+    Parameters
+    ----------
+    x : ndarray, shape (4,)
+        ``(i_a [A], i_b [A], i_c [A], v_dc [V])``, updated in place.
+    d_d, d_q : float
+        dq duty held over the interval [-] (after the modulator limit).
+    t0, theta0 : float
+        Interval start [s] and synchronous-frame angle there [rad].
+    ts : float
+        Interval [s] (carrier synchronous, checked by :func:`setup`).
+    e_amp, omega, g_load : float
+        Grid phase peak voltage [V], angular frequency [rad/s], load conductance [S].
+    p : ndarray
+        From :func:`setup` (its tail, the modulator memory, is updated).
+    fine, fine_count : ndarray
+        Waveform buffer from :func:`fine_buffer`.
+    """
+    mem = p[P_MEM : P_MEM + pwm.MEM_SIZE]
+    ev_t = np.empty(pwm.MAX_EVENTS)
+    ev_leg = np.empty(pwm.MAX_EVENTS)
+    ev_up = np.empty(pwm.MAX_EVENTS)
+    ev_lo = np.empty(pwm.MAX_EVENTS)
+    gates = np.zeros(6)
+    topo = np.zeros(9)
+    trial = np.zeros(9)
+    y = np.zeros(4)
+    if t0 < p[P_T_ENABLE] - 1e-9 * ts:
+        n_ev = 0
+        for k in range(3):
+            mem[pwm.MEM_PER_LEG * k] = -1.0
+    else:
+        n_ev = pwm.interval_events(
+            int(p[P_MOD]),
+            d_d,
+            d_q,
+            t0,
+            theta0,
+            omega,
+            ts,
+            p[P_FC],
+            p[P_DEAD],
+            mem,
+            ev_t,
+            ev_leg,
+            ev_up,
+            ev_lo,
+            gates,
+        )
+    if t0 == 0.0 and fine_count[0] == 0 and fine_count[1] == 0:
+        ea, eb, ec = _grid(e_amp, theta0, omega, t0, t0)
+        _topology(x, ea, eb, ec, gates, p, g_load, topo, trial)
+        fine_count[1] = int(p[P_DECIM]) - 1
+        _record(t0, x, topo, p, e_amp, theta0, omega, t0, fine, fine_count)
+    t = t0
+    t_end = t0 + ts
+    e = 0
+    while True:
+        t_next = ev_t[e] if e < n_ev else t_end
+        if t_next > t:
+            _segment(
+                x,
+                t,
+                t_next,
+                gates,
+                p,
+                e_amp,
+                theta0,
+                omega,
+                t0,
+                g_load,
+                fine,
+                fine_count,
+                topo,
+                trial,
+                y,
+            )
+            t = t_next
+        if e >= n_ev:
+            break
+        while e < n_ev and ev_t[e] <= t:
+            leg = int(ev_leg[e])
+            gates[leg] = ev_up[e]
+            gates[3 + leg] = ev_lo[e]
+            e += 1

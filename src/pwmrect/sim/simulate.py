@@ -12,7 +12,7 @@ import numpy as np
 from .. import __version__
 from ..control.base import Controller
 from ..control.layout import N_OUT
-from ..errors import NotImplementedYet, ParameterError, SimulationDiverged
+from ..errors import ParameterError, SimulationDiverged
 from ..modulation.limits import ModulationKind
 from ..params import PlantParams
 from ..plant import averaged, paper, switching
@@ -27,7 +27,11 @@ class SaturationWarning(UserWarning):
 
 
 def _plant_setup(
-    model: str, params: PlantParams, initial: InitialState, switching_options: Any
+    model: str,
+    params: PlantParams,
+    initial: InitialState,
+    switching_options: Any,
+    options: SimOptions | None = None,
 ) -> tuple[int, np.ndarray, np.ndarray, tuple[str, ...]]:
     v0 = params.grid.boost_minimum if initial.v_dc is None else initial.v_dc
     if v0 == 0.0 and model != "paper":
@@ -49,9 +53,7 @@ def _plant_setup(
             np.array(paper.state_from_physical(initial.i_d, initial.i_q, v0, e_d)),
             paper.STATE_NAMES,
         )
-    if not hasattr(switching, "parameter_vector"):
-        raise NotImplementedYet("sim.model: the switching plant is not implemented yet")
-    p_sw, x_sw = switching.setup(params, initial, v0, switching_options)  # type: ignore[attr-defined]
+    p_sw, x_sw = switching.setup(params, initial, v0, switching_options, options)
     return PlantKind.SWITCHING, p_sw, x_sw, switching.STATE_NAMES
 
 
@@ -100,7 +102,7 @@ def simulate(
     n = options.n_samples
     ts = options.ts
     kind, p_plant, x0, state_names = _plant_setup(
-        options.model, params, initial, switching_options
+        options.model, params, initial, switching_options, options
     )
 
     ref = np.empty((n + 1, 2))
@@ -168,8 +170,8 @@ def simulate(
     if metadata:
         meta.update(metadata)
     waveforms = None
-    if kind == PlantKind.SWITCHING and hasattr(switching, "waveforms_from_buffer"):
-        waveforms = switching.waveforms_from_buffer(fine, fine_count)  # type: ignore[attr-defined]
+    if kind == PlantKind.SWITCHING:
+        waveforms = switching.waveforms_from_buffer(fine, fine_count)
     result = Result(
         t=t,
         i_d=out_meas[:, 0].copy(),
@@ -209,8 +211,8 @@ def _constant(value: float, name: str):  # type: ignore[no-untyped-def]
 def _fine_buffers(
     kind: int, switching_options: Any, n: int, ts: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    if kind == PlantKind.SWITCHING and hasattr(switching, "fine_buffer"):
-        return switching.fine_buffer(switching_options, n, ts)  # type: ignore[attr-defined,no-any-return]
+    if kind == PlantKind.SWITCHING:
+        return switching.fine_buffer(switching_options, n, ts)
     return np.zeros((1, 1)), np.zeros(1, dtype=np.int64)
 
 
