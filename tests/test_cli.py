@@ -6,6 +6,7 @@ no traceback, and leave the output directory as it was.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -19,7 +20,8 @@ import pytest
 
 from pwmrect import ParameterError
 from pwmrect.io import atomic_output, write_csv, write_json
-from pwmrect.scenario import preset_names
+from pwmrect.plots.run import run_figures, save_run_figures
+from pwmrect.scenario import Scenario, preset_names, preset_path
 
 Run = Callable[..., subprocess.CompletedProcess[str]]
 
@@ -106,6 +108,28 @@ def test_run_into_existing_directory_keeps_other_files(
     assert (out / "notes.txt").read_text() == "keep me"
     assert (out / "trace.csv").read_text().startswith(TRACE_HEADER)
     _no_staging_left(tmp_path)
+
+
+def test_run_with_load_estimator_adds_r_est_column_and_figure(
+    run_cli: Run, tmp_path: Path, write_toml: Callable[..., Path]
+) -> None:
+    text = preset_path("practical-adaptive").read_text().replace("t_end = 2.5", "t_end = 0.2")
+    proc = run_cli("run", write_toml(text), "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    with open(tmp_path / "out" / "trace.csv") as fh:
+        header = fh.readline().strip()
+    assert header.startswith(TRACE_HEADER + ",r_est")
+    assert (tmp_path / "out" / "r_est.png").stat().st_size > 1000
+
+
+def test_run_figures_files(tmp_path: Path, open_loop_toml: str) -> None:
+    result = Scenario.from_toml_text(open_loop_toml).run()
+    names = {p.name for p in save_run_figures(result, tmp_path)}
+    assert names == FIGURES
+    with_est = dataclasses.replace(result, internals={"r_est": result.r_load * 1.1})
+    assert "r_est.png" in set(run_figures(with_est))
+    for path in tmp_path.iterdir():
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_saturation_warning_is_one_line(

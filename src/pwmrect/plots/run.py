@@ -66,13 +66,23 @@ def currents(result: Result, title: str | None = None) -> Figure:
     return _finish(fig, ax)
 
 
+#: linear-range radius of |d_dq| drawn for each modulator (none: the paper's unbounded duty)
+_LIMITS = {
+    "svpwm": (1.0 / math.sqrt(3.0), "SVPWM limit $1/\\sqrt{3}$"),
+    "spwm": (0.5, "SPWM limit 1/2"),
+}
+
+
 def duty(result: Result, title: str | None = None) -> Figure:
-    """Applied dq duty ratios, commanded magnitude and the SVPWM linear limit 1/sqrt(3) [-]."""
+    """Applied dq duty ratios, commanded magnitude and the modulator's linear limit [-]."""
     fig, ax = _figure(title, "duty ratio [-]")
     ax.plot(result.t, result.d_d, "C0", lw=1.0, label="$d_d$ applied")
     ax.plot(result.t, result.d_q, "C1", lw=1.0, label="$d_q$ applied")
     ax.plot(result.t, result.duty_magnitude, "C7", lw=0.8, alpha=0.7, label="$|d_{dq}|$ commanded")
-    ax.axhline(1.0 / math.sqrt(3.0), color="k", ls=":", lw=0.8, label="SVPWM limit $1/\\sqrt{3}$")
+    modulation = result.metadata.get("options", {}).get("modulation", "svpwm")
+    if modulation in _LIMITS:
+        radius, label = _LIMITS[modulation]
+        ax.axhline(radius, color="k", ls=":", lw=0.8, label=label)
     return _finish(fig, ax)
 
 
