@@ -132,8 +132,9 @@ SQRT3 = math.sqrt(3.0)
     P_EST_W,
     P_EST_Z,
     P_GAMMA,
-) = range(27)
-N_P = 27
+    P_WFF,
+) = range(28)
+N_P = 28
 
 # ---------------------------------------------------------------- state vector layout
 (
@@ -164,8 +165,11 @@ N_P = 27
     S_FLAG,
     S_NCLAMP,
     S_NDUTY,
-) = range(27)
-N_S = 27
+    S_FF,
+    S_FFD,
+    S_FFU,
+) = range(30)
+N_S = 30
 
 MODE_KNOWN_LOAD = 0
 MODE_OBSERVER = 1
@@ -247,8 +251,11 @@ def practical_core(
         s[S_QFD] = 0.0
         s[S_AF] = 0.0
         s[S_AFD] = 0.0
-        s[S_IF] = i_d
+        s[S_IF] = 0.0
         s[S_IFD] = 0.0
+        s[S_FF] = i_d
+        s[S_FFD] = 0.0
+        s[S_FFU] = i_d
         s[S_ETA] = 0.0
         s[S_Z1] = 0.0
         s[S_THETA] = p[P_THETA0]
@@ -270,6 +277,7 @@ def practical_core(
     s[S_QF], s[S_QFD] = prefilter2_advance(s[S_QF], s[S_QFD], s[S_QU], p[P_WQ], dt)
     s[S_AF], s[S_AFD] = prefilter2_advance(s[S_AF], s[S_AFD], s[S_AU], p[P_WA], dt)
     s[S_IF], s[S_IFD] = prefilter2_advance(s[S_IF], s[S_IFD], s[S_IU], p[P_WI], dt)
+    s[S_FF], s[S_FFD] = prefilter2_advance(s[S_FF], s[S_FFD], s[S_FFU], p[P_WFF], dt)
     if not frozen:
         s[S_ETA] += dt * s[S_Z1]
 
@@ -297,15 +305,24 @@ def practical_core(
     # ------------------------------------------------ reference derivatives (analytic)
     qdd = prefilter2_accel(s[S_QF], s[S_QFD], iq_target, p[P_WQ])
     add = prefilter2_accel(s[S_AF], s[S_AFD], ia_target, p[P_WA])
-    idd = prefilter2_accel(s[S_IF], s[S_IFD], i_d, p[P_WI])
     iqr = s[S_QF] + s[S_AF]
     iqr_d = s[S_QFD] + s[S_AFD]
     iqr_dd = qdd + add
-    idb = s[S_IF]
-    idb_d = s[S_IFD]
-    s_ref = idb * idb + iqr * iqr
-    s_ref_d = 2.0 * (idb * idb_d + iqr * iqr_d)
-    s_ref_dd = 2.0 * (idb_d * idb_d + idb * idd + iqr_d * iqr_d + iqr * iqr_dd)
+    # i_d part of the inductor energy in W*: fast filter of the PLANNED i_d (a reference, no
+    # feedback) plus a slow filter of the measured remainder i_d^2 - ff^2 (exact steady state)
+    p_plan = 0.5 * C * s[S_XRD] + theta * s[S_XR]
+    c_ff = r * iqr * iqr + p_plan / 1.5
+    disc = e_d * e_d - 4.0 * r * c_ff
+    id_ff = 2.0 * c_ff / (e_d + math.sqrt(disc)) if disc > 0.0 else e_d / (2.0 * r)
+    id_ff = _clamp(id_ff, -i_max, i_max)
+    ff = s[S_FF]
+    ff_d = s[S_FFD]
+    ff_dd = prefilter2_accel(ff, ff_d, id_ff, p[P_WFF])
+    u_slow = i_d * i_d - ff * ff
+    sl_dd = prefilter2_accel(s[S_IF], s[S_IFD], u_slow, p[P_WI])
+    s_ref = ff * ff + s[S_IF] + iqr * iqr
+    s_ref_d = 2.0 * ff * ff_d + s[S_IFD] + 2.0 * iqr * iqr_d
+    s_ref_dd = 2.0 * (ff_d * ff_d + ff * ff_dd) + sl_dd + 2.0 * (iqr_d * iqr_d + iqr * iqr_dd)
 
     # ------------------------------------------------ power-limited trajectory for x* = v_dc*^2
     i_dm = math.sqrt(max(i_max * i_max - iqr * iqr, 0.0))
@@ -400,7 +417,8 @@ def practical_core(
     # ------------------------------------------------ remember for the next sample
     s[S_QU] = iq_target
     s[S_AU] = ia_target
-    s[S_IU] = i_d
+    s[S_IU] = u_slow
+    s[S_FFU] = id_ff
     s[S_Z1] = z1
     s[S_DD] = d_d
     s[S_DQ] = d_q
@@ -512,8 +530,13 @@ class TrajectoryDesign(_Positive):
     q_bandwidth : float
         Bandwidth of the critically damped prefilter of the reactive-current reference [rad/s].
     id_filter_bandwidth : float
-        Bandwidth of the critically damped filter of i_d used in the inductor-energy part of W*
-        [rad/s] (keep well below the boost RHP zero, ~2.4e3 rad/s at 5 kW).
+        Bandwidth of the critically damped filter of the measured remainder ``i_d^2 - i_ff^2``
+        in the inductor-energy part of W* [rad/s]. It closes a (weak) loop through the inductor
+        energy, so it is kept well below the boost RHP zero (~2.4e3 rad/s at 5 kW, ~0.8e3
+        rad/s at 15 kW).
+    feedforward_bandwidth : float
+        Bandwidth of the critically damped filter of the planned d current ``i_ff`` (from the
+        trajectory's planned net power) [rad/s]; a reference path, no feedback.
     startup_iq : float
         Reactive current drawn near the precharge voltage [A] (i_q = -startup_iq, Q > 0).
     startup_until : float
@@ -524,12 +547,13 @@ class TrajectoryDesign(_Positive):
         Fraction of the linear modulation range the trajectory plans to use [-].
     """
 
-    power_margin: float = 0.93
-    power_slew: float = 5e6
-    gain: float = 400.0
-    brake_fraction: float = 0.7
+    power_margin: float = 0.95
+    power_slew: float = 8e6
+    gain: float = 700.0
+    brake_fraction: float = 0.8
     q_bandwidth: float = 2000.0
     id_filter_bandwidth: float = 300.0
+    feedforward_bandwidth: float = 2000.0
     startup_iq: float = 12.0
     startup_until: float = 1.2
     assist_bandwidth: float = 500.0
@@ -667,6 +691,7 @@ class _PracticalBase(Controller):
         p[P_EST_W] = est.bandwidth
         p[P_EST_Z] = est.damping
         p[P_GAMMA] = est.gamma
+        p[P_WFF] = tr.feedforward_bandwidth
         return p
 
     def initial_state(self) -> FloatArray:
