@@ -16,7 +16,7 @@ import hashlib
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, TypeVar, overload
 
 import numba
 from numba.core import config as _numba_config
@@ -45,15 +45,36 @@ def cache_dir() -> Path:
 _CACHE_DIR = cache_dir()
 
 
-def jit(func: _F) -> _F:
-    """Compile ``func`` in nopython mode with an on-disk cache keyed by the package source."""
-    previous = _numba_config.CACHE_DIR
+def _compile(func: _F, nrt: bool) -> _F:
+    extra: dict[str, Any] = {} if nrt else {"_nrt": False}
+    previous = _numba_config.CACHE_DIR  # type: ignore[attr-defined]
     try:
         _CACHE_DIR.mkdir(parents=True, exist_ok=True)
-        _numba_config.CACHE_DIR = str(_CACHE_DIR)
-        compiled = numba.njit(cache=True, fastmath=False)(func)
+        _numba_config.CACHE_DIR = str(_CACHE_DIR)  # type: ignore[attr-defined]
+        compiled = numba.njit(cache=True, fastmath=False, **extra)(func)
     except OSError:  # no writable home: compile without a disk cache
-        compiled = numba.njit(cache=False)(func)
+        compiled = numba.njit(cache=False, **extra)(func)
     finally:
-        _numba_config.CACHE_DIR = previous
-    return compiled  # type: ignore[no-any-return]
+        _numba_config.CACHE_DIR = previous  # type: ignore[attr-defined]
+    return compiled  # type: ignore[return-value]
+
+
+@overload
+def jit(func: _F, *, nrt: bool = True) -> _F: ...
+
+
+@overload
+def jit(func: None = None, *, nrt: bool = True) -> Callable[[_F], _F]: ...
+
+
+def jit(func: _F | None = None, *, nrt: bool = True) -> _F | Callable[[_F], _F]:
+    """Compile ``func`` in nopython mode with an on-disk cache keyed by the package source.
+
+    ``@jit`` or ``@jit(nrt=False)``. ``nrt=False`` compiles without numba's reference-counting
+    runtime: for hot helpers that take arrays but never allocate or keep one. Numba increfs and
+    decrefs every array argument of a non-inlined call (atomic operations, ~10 ns each), which
+    for a helper called once per substep costs more than the arithmetic it does.
+    """
+    if func is None:
+        return lambda f: _compile(f, nrt)
+    return _compile(func, nrt)

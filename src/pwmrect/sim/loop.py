@@ -62,7 +62,7 @@ def _rhs(
     return paper.vector_field(t, x, u, p)
 
 
-@jit
+@jit(nrt=False)  # called once per sample with two arrays: no refcounting (see _jit.jit)
 def integrate_averaged(
     plant_kind: int,
     method: int,
@@ -99,9 +99,7 @@ def integrate_averaged(
                 u,
                 p,
             )
-            k4 = _rhs(
-                plant_kind, t + h, (x0 + h * k3[0], x1 + h * k3[1], x2 + h * k3[2]), u, p
-            )
+            k4 = _rhs(plant_kind, t + h, (x0 + h * k3[0], x1 + h * k3[1], x2 + h * k3[2]), u, p)
             x0 += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
             x1 += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
             x2 += h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])

@@ -156,7 +156,7 @@ def simulate(
         t_fail = k_fail * ts
         raise SimulationDiverged(t_fail, state_names[i_fail], float(x_fail))
 
-    t = np.arange(n + 1) * ts
+    t = np.arange(n + 1, dtype=np.float64) * ts
     internals = {
         name: out_ctrl[:, 2 + j].copy() for j, name in enumerate(controller.internal_names)
     }
