@@ -275,7 +275,7 @@ def energy_bound(plant: PlantParams, v0: float, v1: float, resistance: float) ->
       ``P_r = 1.5 e_d I + 1.5 r I^2`` (the r losses add to the discharge) plus the load's
       ``v^2/R``: ``T >= (R C / 2) ln((P_r + v0^2/R) / (P_r + v1^2/R))``.
 
-    This is the project's fallback; :mod:`pwmrect.bounds` (when present) is preferred.
+    The same bound as :func:`pwmrect.bounds.transition_time_bound`, which refuses v0 = 0.
     """
     C = plant.dc_link.capacitance
     e_d = plant.grid.e_d
@@ -292,16 +292,21 @@ def energy_bound(plant: PlantParams, v0: float, v1: float, resistance: float) ->
 
 
 def transient_bound(plant: PlantParams, v0: float, v1: float, resistance: float) -> float:
-    """Physical lower bound of a v_dc transient [s]: :mod:`pwmrect.bounds` if available."""
-    try:
-        from . import bounds  # type: ignore[attr-defined]
+    """Physical lower bound of a v_dc transient [s].
 
-        func = getattr(bounds, "voltage_transient_bound", None)
-        if func is not None:
-            return float(func(plant, v0, v1, resistance))
-    except ImportError:
-        pass
-    return energy_bound(plant, v0, v1, resistance)
+    :func:`pwmrect.bounds.transition_time_bound` (same energy / power argument, zero reactive
+    current); it refuses ``v0 = 0`` (the paper-mode start), where :func:`energy_bound` is used.
+    """
+    from .errors import ParameterError
+
+    try:
+        from .bounds import transition_time_bound
+    except ImportError:  # pragma: no cover - bounds.py ships with the package
+        return energy_bound(plant, v0, v1, resistance)
+    try:
+        return float(transition_time_bound(plant, resistance, v0, v1))
+    except ParameterError:
+        return energy_bound(plant, v0, v1, resistance)
 
 
 # ----------------------------------------------------------------------------- claims
@@ -471,6 +476,15 @@ def build_claims(
         ok_x = pred(mx)
         feasible = _feasible(a_paper, transient, i_lim)
         verdict, reason = _verdict(ok_p, ok_x, feasible, artifact_reason, fail_reason)
+        a_x = analyses.get(practical_run)
+        if transient in ("start", "ref_step") and a_x is not None:
+            tr_x = a_x["transients"].get(transient, {})
+            if "bound" in tr_x:
+                reason = (
+                    f"{reason}; practical mode: 2 % in {_fmt(tr_x['settling_2pct'], 's')}, "
+                    f"+-1 V in {_fmt(tr_x['settling_1v'], 's')} against a physical lower bound "
+                    f"of {_fmt(tr_x['bound'], 's')} (ratio {tr_x['bound_ratio']:.3g})"
+                )
         if st(paper_run) != "ok":
             reason = f"{reason} (paper run: {st(paper_run)})"
         if st(practical_run) != "ok":
@@ -513,9 +527,10 @@ def build_claims(
         "feedback from 0 V with gains 500/s at kV^2 errors",
         f"paper mode settles in {_fmt(mp, 's')} (2 % band; +-1 V: "
         f"{_fmt(_get(pb, 'transients', 'start', 'settling_1v'), 's')}) with the Table I gains and "
-        "the references taken as constant before t = 0; the start is then pure feedback, the "
-        "error dynamics have eigenvalues -500 +- 1j 1/s, so nothing in the printed law gives "
-        "0.05 s; practical mode starts from the 539 V precharge at the current limit",
+        "the references taken as constant before t = 0 (a 0 V history gives the same "
+        "trajectory: at V_o = 0 the duty cannot act); the error dynamics of eq:v2dot have "
+        "eigenvalues -500 +- 1j 1/s, so nothing in the printed law gives 0.05 s; practical "
+        "mode starts from the 539 V precharge at the current limit",
     )
     mp = _get(pb, "transients", "start", "overshoot")
     mx = _get(xb, "transients", "start", "overshoot")
@@ -713,8 +728,10 @@ def build_claims(
         None,
         "feed-forward",
         f"paper-mode ratios {', '.join(f'{r:.3g}' for r in rp) or 'n/a'} (start, step): the two "
-        "controllers share the same feedback and feed-forward, and on the paper model with a "
-        "known initial load the estimate changes little of the voltage response",
+        "controllers share the same feedback and feed-forward; the estimate enters u_p only "
+        "through -a xdot_p / b_pn, small next to the feedback terms at k_v = k_s = 500 1/s, "
+        "and the adaptive one measures xdot_p one sample late (backward difference), which "
+        "makes its reference step slightly worse, not better",
     )
 
     # --- R_est follows R
@@ -751,6 +768,11 @@ def build_claims(
         + "; with the derived law the regressor xdot_p vanishes in steady state, so the load "
         "is not identifiable from it",
     )
+    if xl is not None and "r_est" in xl:
+        claims[-1].reason += (
+            f"; practical mode's load-identifying design (regressor v_dc^2, nonzero in steady "
+            f"state) is within 2 % {_fmt(_get(xl, 'r_est', 't_within_2pct'), 's')} after the step"
+        )
     return claims
 
 

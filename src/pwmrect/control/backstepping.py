@@ -63,7 +63,10 @@ The feed-forward derivatives are BACKWARD DIFFERENCES of the sampled step refere
 ``Qdot* = (Q*_k - Q*_{k-1})/h``, with ``h = t_k - t_{k-1}`` taken from the sampling instants.
 Initialisation: the references are taken as constant BEFORE t = 0 (``x*_{-1} = x*_{-2} = x*_0``),
 so t = 0 carries no spurious derivative: the start-up from 0 V is driven by the feedback terms
-only, and a step at t > 0 is fed forward as delta/h and delta/h^2.
+only, and a step at t > 0 is fed forward as delta/h and delta/h^2. (On the paper model the choice
+does not change the start-up trajectory: at V_o = 0 the first two samples cannot actuate, since
+``D_d V_o = 0``; a history of 0 V before t = 0 would only raise the commanded |D| at t = 0 from
+about 5.8e3 to 2.7e6.)
 
 xdot_p
 ------
