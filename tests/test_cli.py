@@ -218,6 +218,14 @@ def test_bad_input_one_line_exit_2_and_dir_unchanged(
     _no_staging_left(tmp_path)
 
 
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [(("run", "open-loop"), "error: --out:"), (("frobnicate",), "No such command")],
+)
+def test_usage_errors_are_one_line(run_cli: Run, args: tuple[str, ...], needle: str) -> None:
+    _assert_one_error_line(run_cli(*args), needle)
+
+
 def test_unwritable_out_dir(run_cli: Run, tmp_path: Path, open_loop_toml: str) -> None:
     regular = tmp_path / "a-file"
     regular.write_text("not a directory")

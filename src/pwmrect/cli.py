@@ -279,14 +279,48 @@ def _main(
     """pwmrect command line."""
 
 
+def _usage_field(exc: Exception) -> str:
+    param = getattr(exc, "param", None)
+    if param is None:
+        return "usage"
+    if getattr(param, "param_type_name", "") == "option":
+        opts = [o for o in getattr(param, "opts", []) if o.startswith("--")]
+        return opts[0] if opts else str(param.name)
+    return str(param.name).upper()
+
+
+def _is_click(exc: BaseException, name: str) -> bool:
+    return any(cls.__name__ == name for cls in type(exc).__mro__)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console-script entry point; returns the exit status."""
+    """Console-script entry point; returns the exit status.
+
+    Command-line usage errors (missing option, unknown command...) are reported like every
+    other bad input: one ``error: <option>: <message>`` line, exit status 2.
+    """
+    command = typer.main.get_command(app)
     try:
-        app(args=argv, prog_name="pwmrect", standalone_mode=True)
+        code = command.main(args=argv, prog_name="pwmrect", standalone_mode=False)
     except SystemExit as exc:
-        code = exc.code
-        return code if isinstance(code, int) else (0 if code is None else 1)
-    return 0
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except Exception as exc:
+        if _is_click(exc, "NoArgsIsHelpError"):  # help was printed
+            return EXIT_BAD_INPUT
+        if _is_click(exc, "UsageError"):
+            ctx = getattr(exc, "ctx", None)
+            where = getattr(ctx, "command_path", "pwmrect") or "pwmrect"
+            message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+            typer.echo(
+                "error: " + _one_line(f"{_usage_field(exc)}: {message} (see `{where} --help`)"),
+                err=True,
+            )
+            return EXIT_BAD_INPUT
+        if _is_click(exc, "Abort"):
+            typer.echo("error: pwmrect: interrupted", err=True)
+            return 130
+        raise
+    return code if isinstance(code, int) else 0
 
 
 if __name__ == "__main__":
