@@ -283,6 +283,7 @@ def practical_core(
 
     # ------------------------------------------------ load-conductance estimate
     theta = s[S_THETA]
+    dhat = -ki * s[S_ETA]  # integral action = estimate of an unmodelled constant load power [W]
     rate = 0.0
     if mode == MODE_OBSERVER and dt > 0.0:
         # observer of (C/2) dx/dt = P_dc - theta x over the last interval, P_dc from the
@@ -310,7 +311,7 @@ def practical_core(
     iqr_dd = qdd + add
     # i_d part of the inductor energy in W*: fast filter of the PLANNED i_d (a reference, no
     # feedback) plus a slow filter of the measured remainder i_d^2 - ff^2 (exact steady state)
-    p_plan = 0.5 * C * s[S_XRD] + theta * s[S_XR]
+    p_plan = 0.5 * C * s[S_XRD] + theta * s[S_XR] + dhat
     c_ff = r * iqr * iqr + p_plan / 1.5
     disc = e_d * e_d - 4.0 * r * c_ff
     id_ff = 2.0 * c_ff / (e_d + math.sqrt(disc)) if disc > 0.0 else e_d / (2.0 * r)
@@ -331,8 +332,8 @@ def practical_core(
     pm = p[P_PMARGIN]
     p_hi = pm * 1.5 * (e_d * i_dhi - r * (i_dhi * i_dhi + iqr * iqr))
     p_lo = -pm * 1.5 * (e_d * i_dm + r * i_max * i_max)
-    xd_hi = (2.0 / C) * (p_hi - theta * s[S_XR])
-    xd_lo = (2.0 / C) * (p_lo - theta * s[S_XR])
+    xd_hi = (2.0 / C) * (p_hi - theta * s[S_XR] - dhat)
+    xd_lo = (2.0 / C) * (p_lo - theta * s[S_XR] - dhat)
     if xd_hi < xd_lo:
         xd_hi = xd_lo
     acc = trajectory_accel(
@@ -349,7 +350,7 @@ def practical_core(
     w_now = 0.5 * C * x + 0.75 * L * i2
     z1 = w_now - w_ref
     p_net = 1.5 * (e_d * i_d + e_q * i_q - r * i2)
-    alpha = w_ref_d - k1 * z1 - ki * s[S_ETA] + theta * x
+    alpha = w_ref_d - k1 * z1 + dhat + theta * x
     id_c = p[P_VFRAC] * i_dm
     loss_c = r * (id_c * id_c + iqr * iqr)
     i_dmod_full = modulation_max_id(e_d, r, wl, v, iqr, dmax)
@@ -389,10 +390,10 @@ def practical_core(
         b1 = theta * (2.0 / C) * 1.5 * i_d
         b0 = (
             w_ref_dd
-            - k1 * (p_net - theta * x - w_ref_d)
+            - k1 * (p_net - theta * x - dhat - w_ref_d)
             - ki * z1
             + rate * x
-            + theta * (2.0 / C) * (1.5 * v_q * i_q - theta * x)
+            + theta * (2.0 / C) * (1.5 * v_q * i_q - theta * x - dhat)
         )
         target = -k2 * z2 - cw2 * z1
     v_d = (g * (e_d - r * i_d + wl * i_q) + h * iq_dot - b0 - target) / (g + b1)
