@@ -302,3 +302,34 @@ def test_load_step_changes_true_plant_only() -> None:
     k = int(round(0.02 / H))
     np.testing.assert_array_equal(runs[0].v_dc[: k + 1], runs[1].v_dc[: k + 1])
     assert not np.allclose(runs[0].v_dc[k + 2 :], runs[1].v_dc[k + 2 :])
+
+
+# ----------------------------------------------------------------------------- claims
+def test_energy_bound_matches_bounds_module_and_design_notes() -> None:
+    from pwmrect.bounds import transition_time_bound
+    from pwmrect.claims import energy_bound, transient_bound
+
+    for v0, v1, r in ((1000.0, 800.0, 200.0), (1000.0, 800.0, 100.0), (538.7, 1000.0, 200.0)):
+        ours = energy_bound(PLANT, v0, v1, r)
+        assert ours == pytest.approx(transition_time_bound(PLANT, r, v0, v1), rel=1e-12)
+        assert transient_bound(PLANT, v0, v1, r) == pytest.approx(ours, rel=1e-12)
+    assert energy_bound(PLANT, 1000.0, 800.0, 200.0) == pytest.approx(0.031, abs=0.0005)
+    assert energy_bound(PLANT, 1000.0, 800.0, 100.0) == pytest.approx(0.0255, abs=0.0005)
+    # the paper-mode start from 0 V (refused by bounds.py, which needs v0 > 0)
+    assert 0.1 < transient_bound(PLANT, 0.0, 1000.0, 200.0) < 0.2
+
+
+def test_claims_on_paper_mode_alone(paper_bsc_run) -> None:  # type: ignore[no-untyped-def]
+    from pwmrect.claims import analyse, build_claims, claims_markdown
+
+    analyses = {"paper-bsc": analyse(paper_bsc_run), "practical-bsc": None}
+    claims = build_claims(analyses, PLANT, {"practical-bsc": "skipped: not yet"})
+    by_id = {c.id: c for c in claims}
+    step = by_id["bsc_step_settling"]
+    assert step.measured_paper is not None and step.measured_paper < 0.002
+    assert step.verdict.startswith("artifact of backward-difference feed-forward")
+    assert by_id["bsc_start_overshoot"].verdict == "not reproduced"
+    for c in claims:
+        assert c.verdict in ("reproduced", "not reproduced") or c.verdict.startswith("artifact of")
+    text = claims_markdown(claims)
+    assert "| claim |" in text and "bsc_step_settling" in text
