@@ -309,7 +309,8 @@ def test_failure_while_writing_leaves_nothing_half_written(
         (out / "trace.csv").write_text("previous\n")
     before = _snapshot(out)
     proc = run_cli("run", write_toml(open_loop_toml), "--out", out, code=FAIL_WHILE_WRITING)
-    _assert_one_error_line(proc, "error: --out:", "No space left on device")
+    line = _assert_one_error_line(proc, "error: --out:", "No space left on device")
+    assert str(out / "q.png") in line and ".partial" not in line  # the final name
     assert _snapshot(out) == before
     _no_staging_left(tmp_path)
 

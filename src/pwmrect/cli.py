@@ -162,9 +162,8 @@ def _print_summary(name: str, summary: dict[str, Any], out: Path) -> None:
 
 
 def _run(scenario: str, out: Path) -> None:
-    from .io import atomic_output, write_csv, write_json
+    from .io import atomic_output
     from .metrics import summary as run_summary
-    from .plots.run import save_run_figures
     from .scenario import Scenario
 
     sc = Scenario.load(scenario)
@@ -173,22 +172,43 @@ def _run(scenario: str, out: Path) -> None:
             warnings.simplefilter("always")
             result = sc.run()
             summary = run_summary(result)
-        write_csv(staging / "trace.csv", trace_columns(result))
-        write_json(
-            staging / "metrics.json",
-            {
-                "pwmrect_version": __version__,
-                "scenario": sc.to_dict(),
-                "saturated_samples": result.saturated_count,
-                "summary": summary,
-                "controller": result.metadata.get("controller"),
-                "warnings": [str(w.message) for w in caught],
-            },
-        )
-        save_run_figures(result, staging, title=f"{sc.name}")
+        try:
+            _write_run(staging, sc, result, summary, caught)
+        except OSError as exc:  # name the final file, not the staging directory
+            name = Path(exc.filename).name if exc.filename else ""
+            raise ParameterError(
+                "--out",
+                f"cannot write {str(out / name)!r}: {exc.strerror or exc}; "
+                "check the free space and permissions",
+            ) from None
     for line in _warning_lines(caught):
         typer.echo(line, err=True)
     _print_summary(sc.name, summary, out)
+
+
+def _write_run(
+    staging: Path,
+    sc: Any,
+    result: Any,
+    summary: dict[str, Any],
+    caught: list[warnings.WarningMessage],
+) -> None:
+    from .io import write_csv, write_json
+    from .plots.run import save_run_figures
+
+    write_csv(staging / "trace.csv", trace_columns(result))
+    write_json(
+        staging / "metrics.json",
+        {
+            "pwmrect_version": __version__,
+            "scenario": sc.to_dict(),
+            "saturated_samples": result.saturated_count,
+            "summary": summary,
+            "controller": result.metadata.get("controller"),
+            "warnings": [str(w.message) for w in caught],
+        },
+    )
+    save_run_figures(result, staging, title=f"{sc.name}")
 
 
 @app.command()
