@@ -621,7 +621,7 @@ class EstimatorDesign(_Positive):
     r_initial: float = 200.0
     bandwidth: float = 1500.0
     damping: float = 1.0
-    gamma: float = 5e-7
+    gamma: float = 1e-7
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -648,7 +648,7 @@ class _PracticalBase(Controller):
         load_resistance: float | None = None,
     ) -> None:
         self.plant = plant
-        self.gains = gains or PracticalGains()
+        self.gains = gains or self.default_gains()
         self.trajectory = trajectory or TrajectoryDesign()
         self.limits = limits or LimitDesign(current_limit=plant.rating.current_peak)
         self.estimator = estimator or EstimatorDesign(r_initial=plant.load.resistance)
@@ -658,6 +658,11 @@ class _PracticalBase(Controller):
             plant.load.resistance if load_resistance is None else load_resistance
         )
         super().__init__()
+
+    @classmethod
+    def default_gains(cls) -> PracticalGains:
+        """Tuned default gains of this design."""
+        return PracticalGains()
 
     def _theta0(self) -> float:
         return 1.0 / self.load_resistance
@@ -750,6 +755,12 @@ class PracticalBacksteppingController(_PracticalBase):
     )
     _mode = MODE_KNOWN_LOAD
 
+    @classmethod
+    def default_gains(cls) -> PracticalGains:
+        """Defaults with the integral action (lumped load-power estimate) ``k_i = 5e5 1/s^2``:
+        poles of (z1, eta) at -500 and -1000 1/s with ``k_v = 1500``."""
+        return PracticalGains(k_i=5e5)
+
 
 class PracticalAdaptiveController(_PracticalBase):
     """Practical adaptive BSC (``kind = "adaptive-bsc", mode = "practical"``).
@@ -809,5 +820,5 @@ def default_gains(kind: str) -> PracticalGains:
     """Tuned default gains of a practical design (``"bsc"``, ``"adaptive-bsc"``,
     ``"load-identifying-bsc"``)."""
     if kind == "bsc":
-        return PracticalGains(k_i=5e5)
+        return PracticalBacksteppingController.default_gains()
     return PracticalGains()

@@ -1,0 +1,241 @@
+"""Practical-mode targets of issue 3 on the correct averaged plant (RK4, Ts = 1e-4, SVPWM limit,
+precharged at sqrt(3) E with zero currents, rating 10 kW / 32 A), scenarios of the paper's
+section VI: v_dc* 1000 -> 800 V at 1.25 s, Q* 0 -> 5 kvar at 1.75 s, load 200 -> 100 ohm at 1.0 s
+(adaptive designs; the plain BSC is also run against the load step it does not know about).
+
+Every tolerance below is the issue's target, never widened to pass.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from pwmrect import (
+    Environment,
+    ParameterError,
+    References,
+    SimOptions,
+    StepProfile,
+    paper_plant,
+    simulate,
+)
+from pwmrect.bounds import startup_time_bound, transition_time_bound
+from pwmrect.control.practical import (
+    LoadIdentifyingController,
+    PracticalAdaptiveController,
+    PracticalBacksteppingController,
+    PracticalGains,
+    TrajectoryDesign,
+)
+from pwmrect.control.references import (
+    PowerLimitedTrajectory,
+    prefilter2_accel,
+    prefilter2_advance,
+)
+from pwmrect.control.registry import build_controller
+from pwmrect.sim.result import Result
+
+PLANT = paper_plant()
+T_LOAD, T_VSTEP, T_QSTEP, T_END = 1.0, 1.25, 1.75, 2.5
+I_MAX = 32.0
+D_MAX = 1.0 / math.sqrt(3.0)
+
+
+def _run(controller_cls: type, load_step: bool) -> tuple[Result, object]:
+    ctrl = controller_cls(PLANT)
+    steps = ((T_LOAD, 100.0),) if load_step else ()
+    env = Environment(load_resistance=StepProfile(200.0, steps, "load.resistance"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a modulator clip would warn: make it fail loudly
+        res = simulate(PLANT, ctrl, References.paper(), SimOptions(t_end=T_END), env)
+    return res, ctrl
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, tuple[Result, object]]:
+    return {
+        "bsc": _run(PracticalBacksteppingController, load_step=False),
+        "bsc-unknown-load-step": _run(PracticalBacksteppingController, load_step=True),
+        "adaptive": _run(PracticalAdaptiveController, load_step=True),
+        "load-id": _run(LoadIdentifyingController, load_step=True),
+    }
+
+
+def settle_time(
+    res: Result, signal: np.ndarray, t0: float, t1: float, ref: float, band: float
+) -> float:
+    """Time after t0 of the last sample in [t0, t1) outside ``ref +- band`` (0 if none)."""
+    w = (res.t >= t0) & (res.t < t1)
+    t, y = res.t[w], signal[w]
+    out = np.nonzero(np.abs(y - ref) > band)[0]
+    if out.size == 0:
+        return 0.0
+    if out[-1] + 1 >= t.size:
+        return math.inf
+    return float(t[out[-1] + 1] - t0)
+
+
+ALL = ["bsc", "bsc-unknown-load-step", "adaptive", "load-id"]
+ADAPTIVE = ["adaptive", "load-id"]
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_within_limits_at_every_step(runs, name):
+    res, _ = runs[name]
+    assert res.saturated_count == 0, "the modulator clipped the commanded duty"
+    d_cmd = np.hypot(res.d_d_command, res.d_q_command)
+    assert d_cmd.max() <= D_MAX * (1.0 + 1e-12)
+    assert np.hypot(res.i_d, res.i_q).max() <= I_MAX
+    assert np.all(np.isfinite(res.v_dc))
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_startup_within_2p5_times_physical_bound(runs, name):
+    res, _ = runs[name]
+    bound = startup_time_bound(PLANT, 200.0, 1000.0)
+    assert 0.095 < bound < 0.11
+    t_s = settle_time(res, res.v_dc, 0.0, T_LOAD, 1000.0, 1.0)
+    assert t_s <= 2.5 * bound, f"start-up settles in {t_s:.4f} s, bound {bound:.4f} s"
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_reference_step_1000_to_800(runs, name):
+    res, _ = runs[name]
+    t_s = settle_time(res, res.v_dc, T_VSTEP, T_QSTEP, 800.0, 1.0)
+    assert t_s <= 0.040, f"back within +-1 V after {1e3 * t_s:.1f} ms"
+    w = (res.t >= T_VSTEP) & (res.t < T_QSTEP)
+    assert 800.0 - res.v_dc[w].min() <= 10.0
+    r_load = 100.0 if name != "bsc" else 200.0
+    assert t_s >= transition_time_bound(PLANT, r_load, 1000.0, 800.0)  # physics sanity
+
+
+@pytest.mark.parametrize("name", ["bsc-unknown-load-step", *ADAPTIVE])
+def test_load_step_dip_and_recovery(runs, name):
+    res, _ = runs[name]
+    w = (res.t >= T_LOAD) & (res.t < T_VSTEP)
+    assert 1000.0 - res.v_dc[w].min() <= 3.0
+    t_s = settle_time(res, res.v_dc, T_LOAD, T_VSTEP, 1000.0, 0.1)
+    assert t_s <= 0.030, f"back within +-0.1 V after {1e3 * t_s:.1f} ms"
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_q_step_settles_and_barely_disturbs_v_dc(runs, name):
+    res, _ = runs[name]
+    t_s = settle_time(res, res.q, T_QSTEP, T_END + 1.0, 5000.0, 0.02 * 5000.0)
+    assert t_s <= 0.005, f"Q within 2 % after {1e3 * t_s:.2f} ms"
+    w = res.t >= T_QSTEP
+    assert np.abs(res.v_dc[w] - 800.0).max() <= 0.5
+
+
+@pytest.mark.parametrize("name", ALL)
+@pytest.mark.parametrize(
+    ("t0", "t1", "v_ref", "q_ref"),
+    [
+        (0.95, T_LOAD, 1000.0, 0.0),
+        (1.20, T_VSTEP, 1000.0, 0.0),
+        (1.70, T_QSTEP, 800.0, 0.0),
+        (2.45, T_END, 800.0, 5000.0),
+    ],
+)
+def test_steady_state_errors(runs, name, t0, t1, v_ref, q_ref):
+    res, _ = runs[name]
+    w = (res.t >= t0) & (res.t <= t1 - 1e-9)
+    assert np.abs(res.v_dc[w] - v_ref).max() < 0.05
+    # 1 % of Q*; with Q* = 0 the scale is the 5 kvar step of the scenario
+    assert np.abs(res.q[w] - q_ref).max() < 0.01 * 5000.0
+
+
+@pytest.mark.parametrize("name", ADAPTIVE)
+def test_load_estimate_converges_and_stays(runs, name):
+    res, _ = runs[name]
+    r_est = res.internals["r_est"]
+    before = (res.t > 0.5) & (res.t < T_LOAD)
+    assert np.abs(r_est[before] - 200.0).max() <= 0.02 * 200.0
+    t_in = settle_time(res, r_est, T_LOAD, T_END + 1.0, 100.0, 2.0)
+    assert t_in <= 0.050, f"R_est within 2 % after {1e3 * t_in:.1f} ms and stays"
+
+
+def test_adaptive_estimate_from_a_wrong_initial_value():
+    """Identification does not rely on starting at the true load."""
+    ctrl = build_controller(
+        {"kind": "load-identifying-bsc", "mode": "practical", "r_initial": 500.0}, PLANT
+    )
+    res = simulate(PLANT, ctrl, References.paper(), SimOptions(t_end=0.6))
+    r_est = res.internals["r_est"]
+    assert abs(r_est[-1] - 200.0) <= 0.02 * 200.0
+    assert settle_time(res, res.v_dc, 0.0, 0.6, 1000.0, 1.0) <= 2.5 * startup_time_bound(PLANT)
+
+
+def test_plain_bsc_without_integral_has_steady_state_error_at_unknown_load():
+    """Without the integral (lumped load-power estimate) the known-load BSC is off at 100 ohm."""
+    ctrl = PracticalBacksteppingController(PLANT, PracticalGains(k_i=0.0))
+    env = Environment(load_resistance=StepProfile(200.0, ((0.5, 100.0),), "load.resistance"))
+    res = simulate(
+        PLANT, ctrl, References(v_dc=StepProfile.constant(1000.0)), SimOptions(t_end=0.8), env
+    )
+    before = (res.t > 0.45) & (res.t < 0.5)
+    after = res.t > 0.75
+    assert np.abs(res.v_dc[before] - 1000.0).max() < 0.05
+    assert np.abs(res.v_dc[after] - 1000.0).min() > 0.5  # a real offset, not a transient
+
+
+def test_registry_defaults_overrides_and_unknown_keys():
+    for kind, cls in (
+        ("bsc", PracticalBacksteppingController),
+        ("adaptive-bsc", PracticalAdaptiveController),
+        ("load-identifying-bsc", LoadIdentifyingController),
+    ):
+        ctrl = build_controller({"kind": kind, "mode": "practical"}, PLANT)
+        assert type(ctrl) is cls
+        with pytest.raises(ParameterError, match="controller.nonsense"):
+            build_controller({"kind": kind, "mode": "practical", "nonsense": 1.0}, PLANT)
+        with pytest.raises(ParameterError, match="k_v"):
+            build_controller({"kind": kind, "mode": "practical", "k_v": -1.0}, PLANT)
+    ctrl = build_controller(
+        {"kind": "bsc", "mode": "practical", "k_v": 900.0, "gain": 300.0}, PLANT
+    )
+    assert ctrl.gains.k_v == 900.0 and ctrl.trajectory.gain == 300.0
+    with pytest.raises(ParameterError):
+        build_controller({"kind": "bsc", "mode": "practical", "r_initial": 100.0}, PLANT)
+    with pytest.raises(ParameterError):
+        build_controller({"kind": "adaptive-bsc", "mode": "practical", "r_min": 3000.0}, PLANT)
+    assert "r_est" in PracticalAdaptiveController.internal_names
+    assert "r_est" in LoadIdentifyingController.internal_names
+
+
+def test_design_records_refuse_bad_values():
+    with pytest.raises(ParameterError):
+        TrajectoryDesign(power_margin=1.5)
+    with pytest.raises(ParameterError):
+        TrajectoryDesign(startup_until=0.9)
+    with pytest.raises(ParameterError):
+        PracticalGains(k_q=float("nan"))
+
+
+def test_prefilter_exact_and_derivatives_analytic():
+    """Exact ZOH advance: stepping at dt twice equals one step of 2 dt; y'' is the derivative
+    of y' along the exact solution."""
+    w, u = 2000.0, 3.0
+    y1, v1 = prefilter2_advance(0.5, -10.0, u, w, 1e-4)
+    y2, v2 = prefilter2_advance(y1, v1, u, w, 1e-4)
+    y3, v3 = prefilter2_advance(0.5, -10.0, u, w, 2e-4)
+    assert math.isclose(y2, y3, rel_tol=1e-12) and math.isclose(v2, v3, rel_tol=1e-9)
+    h = 1e-8  # forward-difference truncation ~ h w / 2 = 1e-5 relative
+    y_h, v_h = prefilter2_advance(y1, v1, u, w, h)
+    assert math.isclose((v_h - v1) / h, prefilter2_accel(y1, v1, u, w), rel_tol=1e-4)
+    assert math.isclose((y_h - y1) / h, v1, rel_tol=1e-4)
+
+
+def test_trajectory_respects_its_bounds_and_reaches_target():
+    traj = PowerLimitedTrajectory(accel=5e9, gain=700.0, brake_fraction=0.8)
+    x, xd, a = traj.generate(1e6, 6.4e5, xd_lo=-8e6, xd_hi=8e6, dt=1e-4, n=800)
+    assert np.all(np.abs(a) <= 5e9 * (1 + 1e-12))
+    assert xd.min() >= -8e6 * (1 + 1e-9)
+    assert x.min() >= 6.4e5 - 1.0  # no overshoot below the target
+    assert abs(x[-1] - 6.4e5) < 1.0
+    # the velocity is the exact derivative of the generated position (quadratic per sample)
+    assert np.allclose(np.diff(x), xd[:-1] * 1e-4 + 0.5 * a[:-1] * 1e-8, rtol=0, atol=1e-6)
