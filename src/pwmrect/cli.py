@@ -166,21 +166,21 @@ def _run(scenario: str, out: Path) -> None:
     from .metrics import summary as run_summary
     from .scenario import Scenario
 
-    sc = Scenario.load(scenario)
-    with atomic_output(out) as staging:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sc = Scenario.load(scenario)
+        with atomic_output(out) as staging:
             result = sc.run()
             summary = run_summary(result)
-        try:
-            _write_run(staging, sc, result, summary, caught)
-        except OSError as exc:  # name the final file, not the staging directory
-            name = Path(exc.filename).name if exc.filename else ""
-            raise ParameterError(
-                "--out",
-                f"cannot write {str(out / name)!r}: {exc.strerror or exc}; "
-                "check the free space and permissions",
-            ) from None
+            try:
+                _write_run(staging, sc, result, summary, caught)
+            except OSError as exc:  # name the final file, not the staging directory
+                name = Path(exc.filename).name if exc.filename else ""
+                raise ParameterError(
+                    "--out",
+                    f"cannot write {str(out / name)!r}: {exc.strerror or exc}; "
+                    "check the free space and permissions",
+                ) from None
     for line in _warning_lines(caught):
         typer.echo(line, err=True)
     _print_summary(sc.name, summary, out)
