@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 
 from .errors import ParameterError
-from .params import PlantParams, check_positive
+from .params import PlantParams, check_positive, check_range
 
 
 def energy_to_move(capacitance: float, v0: float, v1: float) -> float:
@@ -96,7 +96,7 @@ def transition_time_bound(
     resistance : float or None
         Load R [ohm] during the transient; ``None`` means no load (lossless limit R -> inf).
     v0, v1 : float
-        Initial and final DC voltage [V] (> 0).
+        Initial and final DC voltage [V] (>= 0; 0 is the paper-mode start).
     i_max : float, optional
         Current limit [A]; defaults to ``params.rating.current_peak``.
     i_q : float
@@ -112,8 +112,8 @@ def transition_time_bound(
     Paper plant, 32 A: 1000 -> 800 V takes at least about 31 ms at 200 ohm, 25.6 ms at
     100 ohm; the start-up 539 -> 1000 V at 200 ohm at least about 102 ms.
     """
-    check_positive("v0", v0, "V")
-    check_positive("v1", v1, "V")
+    check_range("v0", v0, 0.0, math.inf, "V")
+    check_range("v1", v1, 0.0, math.inf, "V")
     if v1 == v0:
         return 0.0
     C = params.dc_link.capacitance
@@ -123,11 +123,11 @@ def transition_time_bound(
     if resistance is None:
         return C * (x1 - x0) / (2.0 * p)
     check_positive("resistance", resistance, "ohm")
-    num = p - x0 / resistance
     den = p - x1 / resistance
     if v1 > v0 and den <= 0.0:
         return math.inf
-    return 0.5 * resistance * C * math.log(num / den)
+    # ln((p - x0/R) / (p - x1/R)) written with log1p: exact also for R -> inf
+    return 0.5 * resistance * C * math.log1p((x1 - x0) / (resistance * den))
 
 
 def startup_time_bound(
