@@ -63,6 +63,10 @@ class RunSpec:
     title: str
     controller: dict[str, Any] = field(default_factory=dict)
     adaptive: bool = False
+    #: run the preset on the switching plant with this ``[switching]`` table (issue 4)
+    switching: dict[str, Any] | None = None
+    #: id of the averaged run this switching run is overlaid on
+    pair: str | None = None
 
     @property
     def zooms(self) -> tuple[tuple[str, float, float], ...]:
@@ -105,6 +109,23 @@ RUNS: tuple[RunSpec, ...] = (
     ),
 )
 
+#: fine-waveform window of the switching runs: steady state at 800 V, Q* = 0, before the Q* step
+SWITCHING_WINDOW = (1.65, 1.7499)
+#: the practical runs again on the switching plant (10 kHz carrier, SVPWM, single update)
+SWITCHING_RUNS: tuple[RunSpec, ...] = tuple(
+    RunSpec(
+        spec.id.replace("practical", "switching"),
+        spec.preset,
+        "switching",
+        spec.title.replace("Practical mode", "Switching plant"),
+        adaptive=spec.adaptive,
+        switching={"carrier_frequency": 10e3, "record": list(SWITCHING_WINDOW)},
+        pair=spec.id,
+    )
+    for spec in RUNS
+    if spec.mode == "practical"
+)
+
 
 @dataclass
 class Outcome:
@@ -123,6 +144,12 @@ def _scenario(spec: RunSpec) -> Any:
     from .scenario import Scenario
 
     sc = Scenario.load(spec.preset)
+    if spec.switching is not None:
+        sc = replace(
+            sc,
+            options=replace(sc.options, model="switching"),
+            switching_table=dict(spec.switching),
+        )
     if spec.controller:
         table = dict(sc.controller_table)
         table.update(spec.controller)
@@ -155,6 +182,10 @@ def run_spec(spec: RunSpec) -> Outcome:
     analysis = analyse(result, t_end) if result is not None else None
     if analysis is not None and result is not None:
         _add_bounds(analysis, result, sc.plant)
+        if result.waveforms:
+            from .metrics import switching_report
+
+            analysis["switching"] = switching_report(result)
     return Outcome(spec, result, status, analysis, time.perf_counter() - t0, t_end, sc.plant)
 
 
@@ -172,7 +203,7 @@ def _add_bounds(analysis: dict[str, Any], result: Result, plant: Any) -> None:
 
 
 # ----------------------------------------------------------------------------- figures
-def _figures(outcome: Outcome, run_dir: Path) -> list[Path]:
+def _figures(outcome: Outcome, run_dir: Path, pair: Outcome | None = None) -> list[Path]:
     from .plots import paper as pp
 
     res = outcome.result
@@ -180,6 +211,13 @@ def _figures(outcome: Outcome, run_dir: Path) -> list[Path]:
         return []
     spec = outcome.spec
     title = spec.title if outcome.status == "ok" else f"{spec.title} [{outcome.status}]"
+    if spec.mode == "switching":
+        runs: list[tuple[str, Result]] = []
+        if pair is not None and pair.result is not None:
+            runs.append(("averaged", pair.result))
+        runs.append(("switching", res))
+        fig = pp.overlay_figure(runs, f"{title}: averaged and switching plant", spec.zooms)
+        return [pp.save(fig, run_dir / "overlay.png")]
     files = [
         pp.save(pp.voltage_figure(res, title, spec.zooms), run_dir / "voltage.png"),
     ]
@@ -320,7 +358,12 @@ def _report(
             lines.append(f"- `{o.spec.id}`: {o.status}; no estimate after the load step.")
     for mode, path in r_figs.items():
         lines += ["", f"![R_est {mode}]({path.relative_to(out_dir).as_posix()})"]
-    for mode, heading in (("paper", "Paper mode figures"), ("practical", "Practical mode figures")):
+    lines += _switching_section(outcomes)
+    for mode, heading in (
+        ("paper", "Paper mode figures"),
+        ("practical", "Practical mode figures"),
+        ("switching", "Switching plant figures (averaged overlaid)"),
+    ):
         lines += ["", f"## {heading}", ""]
         for o in outcomes:
             if o.spec.mode != mode:
@@ -331,6 +374,62 @@ def _report(
             lines.append("")
     lines += ["", claims_md.replace("# The paper's claims, measured", "## The paper's claims")]
     return "\n".join(lines) + "\n"
+
+
+def _switching_section(outcomes: Sequence[Outcome]) -> list[str]:
+    """Issue 4: practical controllers on the switching plant against the averaged plant."""
+    by_id = {o.spec.id: o for o in outcomes}
+    sw = [o for o in outcomes if o.spec.mode == "switching"]
+    if not sw:
+        return []
+    lines = [
+        "",
+        "## Switching plant (issue 4)",
+        "",
+        "The practical runs again on the switching plant (abc bridge with diodes, SVPWM, 10 kHz "
+        "carrier, single update). Settling times (+-1 V band for v_dc, 2 % of the step for Q) "
+        "on the switching plant and their ratio to the averaged plant's (target: within 20 %, "
+        "i.e. ratio <= 1.2). Power quality over the last whole grid cycles of "
+        f"[{SWITCHING_WINDOW[0]}, {SWITCHING_WINDOW[1]}] s (800 V, Q* = 0): v_dc ripple "
+        "peak-to-peak, current THD up to the 50th (thd_h) and with the switching ripple (thd), "
+        "displacement and true power factor.",
+        "",
+        "| run | status | start [ms] (ratio) | v* step [ms] (ratio) | load dip [V] | Q step [ms] | "
+        "ripple p-p [V] | THD_h [%] | THD [%] | disp. PF | true PF |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def settle(o: Outcome | None, tr: str, key: str) -> float | None:
+        if o is None or o.analysis is None or tr not in o.analysis["transients"]:
+            return None
+        value = o.analysis["transients"][tr][key]
+        return None if value is None else float(value)
+
+    for o in sw:
+        avg = by_id.get(o.spec.pair or "")
+        cells = []
+        for tr, key in (("start", "settling_1v"), ("ref_step", "settling_1v")):
+            a, b = settle(o, tr, key), settle(avg, tr, key)
+            ratio = f" ({a / b:.3g})" if a is not None and b and math.isfinite(a) else ""
+            cells.append(f"{_ms(a)}{ratio}")
+        dip = None
+        if o.analysis is not None and "load_step" in o.analysis["transients"]:
+            dip = o.analysis["transients"]["load_step"]["undershoot"]
+        q = settle(o, "q_step", "settling_2pct")
+        rep = (o.analysis or {}).get("switching")
+        if rep:
+            pq = (
+                f"{_num(rep['v_dc']['peak_to_peak'], 3)} | {_num(100 * rep['thd_h'], 3)} | "
+                f"{_num(100 * rep['thd'], 3)} | {_num(rep['displacement_pf'], 6)} | "
+                f"{_num(rep['true_pf'], 6)}"
+            )
+        else:
+            pq = "n/a | n/a | n/a | n/a | n/a"
+        lines.append(
+            f"| {o.spec.id} | {o.status} | {cells[0]} | {cells[1]} | {_num(dip, 3)} | "
+            f"{_ms(q)} | {pq} |"
+        )
+    return lines
 
 
 def _print_table(outcomes: Sequence[Outcome], claims: Sequence[Any], out_dir: Path) -> None:
@@ -372,10 +471,12 @@ def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: flo
     from .metrics import summary
 
     figs: dict[str, list[Path]] = {}
+    by_id = {o.spec.id: o for o in outcomes}
     for o in outcomes:
         run_dir = stage / o.spec.id
         run_dir.mkdir(parents=True, exist_ok=True)
-        figs[o.spec.id] = [out_dir / p.relative_to(stage) for p in _figures(o, run_dir)]
+        pair = by_id.get(o.spec.pair) if o.spec.pair else None
+        figs[o.spec.id] = [out_dir / p.relative_to(stage) for p in _figures(o, run_dir, pair)]
         metrics: dict[str, Any] = {
             "run": o.spec.id,
             "preset": o.spec.preset,
@@ -424,7 +525,7 @@ def reproduce(out_dir: Path) -> int:
 
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
-    outcomes = [run_spec(spec) for spec in RUNS]
+    outcomes = [run_spec(spec) for spec in (*RUNS, *SWITCHING_RUNS)]
     with atomic_output(out_dir) as stage:
         claims = _write_all(outcomes, stage, out_dir, t_start)
     _print_table(outcomes, claims, out_dir)

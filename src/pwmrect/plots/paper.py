@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "actuation_figure",
+    "overlay_figure",
     "reactive_figure",
     "resistance_figure",
     "save",
@@ -97,6 +98,47 @@ def voltage_figure(
     for j, (label, t0, t1) in enumerate(zooms):
         bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
         series = [(result.v_dc_ref, "C0", "ref"), (result.v_dc, "C1", "v")]
+        _inset(ax, bounds, t, series, (t0, t1), label)
+    fig.tight_layout()
+    return fig
+
+
+def overlay_figure(
+    runs: Sequence[tuple[str, Result]],
+    title: str,
+    zooms: Sequence[tuple[str, float, float]],
+) -> Figure:
+    """v_dc of several runs (e.g. averaged and switching plant) over v_dc*, with zoom insets,
+    and their physical Q over Q* below."""
+    fig = _figure((9.0, 7.0))
+    ax = fig.add_subplot(2, 1, 1)
+    axq = fig.add_subplot(2, 1, 2, sharex=ax)
+    first = runs[0][1]
+    t = first.t
+    ax.plot(t, first.v_dc_ref, "k", lw=1.0, label="$V_o^*$")
+    axq.plot(t, first.q_ref / 1e3, "k", lw=1.0, label="$Q^*$")
+    styles = ("C1", "C2--", "C3:", "C4-.")
+    for j, (label, res) in enumerate(runs):
+        ax.plot(res.t, res.v_dc, styles[j % len(styles)], lw=1.0, label=f"$V_o$ {label}")
+        axq.plot(res.t, res.q / 1e3, styles[j % len(styles)], lw=1.0, label=f"$Q$ {label}")
+    ax.set_ylabel("DC voltage [V]")
+    ax.set_title(title, fontsize=10)
+    ax.set_ylim(0.0, 1.15 * float(np.max(first.v_dc_ref)))
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=7)
+    axq.set_ylabel("reactive power [kvar]")
+    axq.set_xlabel("t [s]")
+    axq.grid(True, alpha=0.3)
+    axq.legend(loc="upper left", fontsize=7)
+    n = max(len(zooms), 1)
+    width = 0.9 / n - 0.04
+    for j, (label, t0, t1) in enumerate(zooms):
+        bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
+        series = [(first.v_dc_ref, "k", "ref")]
+        series += [
+            (np.interp(t, res.t, res.v_dc), styles[i % len(styles)], name)
+            for i, (name, res) in enumerate(runs)
+        ]
         _inset(ax, bounds, t, series, (t0, t1), label)
     fig.tight_layout()
     return fig
