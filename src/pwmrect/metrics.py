@@ -595,12 +595,12 @@ def power_quality(
         p1 += float(prod.real)
         # phasors rotate as exp(+j w t): a lagging current has arg(E) - arg(I) > 0
         q1 += float(prod.imag)
-        s1 += 0.5 * abs(spec_e) * abs(spec_i)
+        s1 += 0.5 * float(abs(spec_e)) * float(abs(spec_i))
     return {
         "p": p,
         "q": q1,
         "s": s,
-        "displacement_pf": p1 / s1 if s1 > 0 else math.nan,
+        "displacement_pf": float(p1 / s1) if s1 > 0 else math.nan,
         "true_pf": p / s if s > 0 else math.nan,
         "t0": float(t0),
         "t1": float(t1),
@@ -653,3 +653,146 @@ def switching_report(result: Result, n_cycles: int | None = None) -> dict[str, A
         "displacement_pf": pq["displacement_pf"],
         "true_pf": pq["true_pf"],
     }
+
+
+def carrier_averaged(result: Result) -> Result:
+    """The run with v_dc, i_d and i_q replaced by their averages over each sampling interval.
+
+    On the switching plant the sampled values carry the switching ripple (about 0.03 V p-p of
+    v_dc at 800 V and 200 ohm, 10 kHz), as large as the tightest band of the targets (+-0.1 V);
+    the targets are therefore measured on the average over the carrier period (single update;
+    the half period with double update) ENDING at each sample, ``(1/Ts) int v dt``, which is
+    what an ideal anti-aliasing filter synchronous with the carrier would report. The dq
+    currents are the Park transform (angle ``w t - pi/2``, constant f) of the averaged abc
+    currents. Samples outside the recorded window, and the first one, keep their sampled
+    values.
+
+    Parameters
+    ----------
+    result : Result
+        A switching run with fine waveforms (``record = "all"`` or a window).
+
+    Returns
+    -------
+    Result
+        A copy (same metadata, ``metadata["carrier_averaged"] = True``).
+    """
+    from dataclasses import replace
+
+    w = result.waveforms
+    if not w:
+        raise ParameterError(
+            "switching.record", "the run has no fine waveforms: set record = 'all' or a window"
+        )
+    t = w["t"]
+    ts = result.ts
+    tk = result.t
+    ok = (tk - ts >= t[0] - 1e-12) & (tk <= t[-1] + 1e-12) & (np.arange(tk.size) > 0)
+
+    def interval_mean(y: FloatArray) -> FloatArray:
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))])
+        return np.asarray(
+            (np.interp(tk[ok], t, cum) - np.interp(tk[ok] - ts, t, cum)) / ts, dtype=float
+        )
+
+    omega = float(result.omega[-1])
+    th = omega * t - 0.5 * math.pi
+    k = 2.0 * math.pi / 3.0
+    i_d_f = (2.0 / 3.0) * (
+        w["i_a"] * np.cos(th) + w["i_b"] * np.cos(th - k) + w["i_c"] * np.cos(th + k)
+    )
+    i_q_f = -(2.0 / 3.0) * (
+        w["i_a"] * np.sin(th) + w["i_b"] * np.sin(th - k) + w["i_c"] * np.sin(th + k)
+    )
+    v = result.v_dc.copy()
+    i_d = result.i_d.copy()
+    i_q = result.i_q.copy()
+    v[ok] = interval_mean(w["v_dc"])
+    i_d[ok] = interval_mean(i_d_f)
+    i_q[ok] = interval_mean(i_q_f)
+    meta = dict(result.metadata)
+    meta["carrier_averaged"] = True
+    return replace(result, v_dc=v, i_d=i_d, i_q=i_q, metadata=meta)
+
+
+#: issue 3's practical-mode targets: (transient, quantity, limit, unit); the switching plant must
+#: meet them within 20 % (issue 4), i.e. with ``factor = 1.2``
+PRACTICAL_TARGETS: tuple[tuple[str, str, float, str], ...] = (
+    ("start", "settling_1v / bound", 2.5, "-"),
+    ("ref_step", "settling_1v", 0.040, "s"),
+    ("ref_step", "undershoot", 10.0, "V"),
+    ("load_step", "dip", 3.0, "V"),
+    ("load_step", "settling_0p1v", 0.030, "s"),
+    ("q_step", "settling_2pct", 0.005, "s"),
+    ("q_step", "v_dc_disturbance", 0.5, "V"),
+    ("final", "v_dc_error", 0.05, "V"),
+    ("final", "q_error_pct", 1.0, "%"),
+    ("r_est", "t_within_2pct", 0.050, "s"),
+)
+
+
+def practical_targets(result: Result, factor: float = 1.0) -> dict[str, dict[str, Any]]:
+    """Measure a practical-mode run against issue 3's targets (limits multiplied by ``factor``).
+
+    A switching run should be passed through :func:`carrier_averaged` first (the +-0.1 V band is
+    then defined on the carrier-period average of v_dc). Transients come from
+    :func:`pwmrect.claims.analyse`; the start-up is compared with
+    :func:`pwmrect.bounds.startup_time_bound` at the initial load; the final errors are those
+    of the last sample; ``r_est`` only for controllers that estimate the load and runs with a
+    load step. Targets whose transient the scenario does not contain are left out.
+
+    Returns
+    -------
+    dict
+        ``"<transient>.<quantity>" -> {"value", "limit", "unit", "ok"}``.
+    """
+    from .bounds import startup_time_bound
+    from .claims import analyse
+
+    an = analyse(result)
+    tr = an["transients"]
+    values: dict[str, float] = {}
+    if "start" in tr:
+        from .params import DcLink, Filter, Grid, Load, PlantParams, Rating
+
+        plant_meta = result.metadata.get("plant")
+        if plant_meta:
+            params = PlantParams(
+                grid=Grid(**plant_meta["grid"]),
+                filter=Filter(**plant_meta["filter"]),
+                dc_link=DcLink(**plant_meta["dc_link"]),
+                load=Load(**plant_meta["load"]),
+                rating=Rating(**plant_meta["rating"]),
+            )
+            bound = startup_time_bound(
+                params, float(result.r_load[0]), float(tr["start"]["target"])
+            )
+            values["start.settling_1v / bound"] = tr["start"]["settling_1v"] / bound
+    if "ref_step" in tr:
+        values["ref_step.settling_1v"] = tr["ref_step"]["settling_1v"]
+        values["ref_step.undershoot"] = tr["ref_step"]["undershoot"]
+    if "load_step" in tr:
+        values["load_step.dip"] = tr["load_step"]["extra"]["dip"]
+        values["load_step.settling_0p1v"] = tr["load_step"]["extra"]["settling_0p1v"]
+    if "q_step" in tr:
+        values["q_step.settling_2pct"] = tr["q_step"]["settling_2pct"]
+        values["q_step.v_dc_disturbance"] = tr["q_step"]["extra"]["v_dc_disturbance"]
+    values["final.v_dc_error"] = abs(float(result.v_dc_ref[-1] - result.v_dc[-1]))
+    q_ref = float(result.q_ref[-1])
+    if q_ref != 0.0:
+        values["final.q_error_pct"] = 100.0 * abs(float(result.q[-1]) - q_ref) / abs(q_ref)
+    if an.get("r_est"):
+        values["r_est.t_within_2pct"] = an["r_est"]["t_within_2pct"]
+    out: dict[str, dict[str, Any]] = {}
+    for transient, quantity, limit, unit in PRACTICAL_TARGETS:
+        key = f"{transient}.{quantity}"
+        if key not in values:
+            continue
+        value = float(values[key])
+        out[key] = {
+            "value": value,
+            "limit": limit * factor,
+            "unit": unit,
+            "ok": bool(value <= limit * factor),
+        }
+    return out
