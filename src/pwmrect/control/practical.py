@@ -69,7 +69,7 @@ The paper's ``a_pn = -2/(R C)`` multiplies ``xdot_p``, zero in steady state: not
 docs/adaptive-design.md):
 
 * ``adaptive-bsc`` (:class:`PracticalAdaptiveController`): certainty equivalence with an
-  observer-based (swapping) estimator on ``(C/2) dx/dt = P_dc - theta x``,
+  observer-based (swapping) estimator on ``(C/2) dx/dt = P_dc - theta x`` (written for ``ln x``),
   ``P_dc = 1.5 (v_d i_d + v_q i_q)`` from the COMMANDED voltages (free of the r-loss bias).
 * ``load-identifying-bsc`` (:class:`LoadIdentifyingController`): tuning-functions adaptive
   backstepping (Krstic, Kanellakopoulos, Kokotovic 1995), ``dtheta_hat/dt = gamma tau_2`` with
@@ -260,7 +260,7 @@ def practical_core(
         s[S_Z1] = 0.0
         s[S_THETA] = p[P_THETA0]
         s[S_THDOT] = 0.0
-        s[S_XHAT] = x
+        s[S_XHAT] = math.log(x)
         s[S_DD] = 0.0
         s[S_DQ] = 0.0
         s[S_FLAG] = 0.0
@@ -286,17 +286,19 @@ def practical_core(
     dhat = -ki * s[S_ETA]  # integral action = estimate of an unmodelled constant load power [W]
     rate = 0.0
     if mode == MODE_OBSERVER and dt > 0.0:
-        # observer of (C/2) dx/dt = P_dc - theta x over the last interval, P_dc from the
-        # commanded (held) duty and the trapezoid of v_dc i at both ends
-        x_prev = s[S_V] * s[S_V]
-        p_dc = 0.75 * (
-            s[S_DD] * (s[S_V] * s[S_ID] + v * i_d) + s[S_DQ] * (s[S_V] * s[S_IQ] + v * i_q)
+        # observer of d(ln x)/dt = (2/C) (P_dc / x - theta) over the last interval: the regressor
+        # of theta is the constant -2/C, so the error system is linear time-invariant
+        # (docs/adaptive-design.md). P_dc / x = 1.5 (d_d i_d + d_q i_q) / v_dc with the commanded
+        # (held) duty; trapezoid over both ends of the interval.
+        y_prev = math.log(s[S_V] * s[S_V])
+        pdc_x = 0.75 * (
+            (s[S_DD] * s[S_ID] + s[S_DQ] * s[S_IQ]) / s[S_V] + (s[S_DD] * i_d + s[S_DQ] * i_q) / v
         )
         ell = 2.0 * p[P_EST_Z] * p[P_EST_W]
-        s[S_XHAT] += dt * ((2.0 / C) * (p_dc - theta * x_prev) + ell * (x_prev - s[S_XHAT]))
-        err = x - s[S_XHAT]
+        s[S_XHAT] += dt * ((2.0 / C) * (pdc_x - theta) + ell * (y_prev - s[S_XHAT]))
+        err = math.log(x) - s[S_XHAT]
         if not frozen:
-            rate = -p[P_EST_W] * p[P_EST_W] * C * err / (2.0 * x)
+            rate = -p[P_EST_W] * p[P_EST_W] * 0.5 * C * err
             rate = _project(theta, rate, th_lo, th_hi)
             theta = _clamp(theta + dt * rate, th_lo, th_hi)
     elif mode == MODE_TUNING:
@@ -609,7 +611,7 @@ class EstimatorDesign(_Positive):
     r_initial : float
         Initial estimate [ohm].
     bandwidth : float
-        Observer-based estimator: natural frequency of the (normalised) error dynamics [rad/s].
+        Observer-based estimator: natural frequency w_e of its (linear) error dynamics [rad/s].
     damping : float
         Observer-based estimator: damping ratio (observer gain 2 damping bandwidth) [-].
     gamma : float
@@ -769,10 +771,14 @@ class PracticalAdaptiveController(_PracticalBase):
     the load conductance ``theta = 1/R`` (``a_pn = -2 theta / C``), entering with the regressor
     ``v_dc^2`` instead of ``xdot_p`` (which vanishes in steady state), estimated by an
     observer-based (swapping) estimator on ``(C/2) d(v_dc^2)/dt = P_dc - theta v_dc^2`` with
-    ``P_dc`` from the commanded voltages; normalised gradient ``dtheta_hat/dt = -w_e^2 C e / (2 x)``
-    with observer gain ``2 zeta w_e``; projection to ``[1/r_max, 1/r_min]``, frozen while
-    saturated; certainty-equivalence control law (same as :class:`PracticalBacksteppingController`
-    with theta_hat and its rate in ``d alpha/dt``). Internal ``r_est = 1/theta_hat`` [ohm].
+    ``P_dc`` from the commanded voltages, written for ``y = ln v_dc^2``:
+    ``dy/dt = (2/C) (P_dc / v_dc^2 - theta)`` (constant regressor ``-2/C``). Observer
+    ``dy_hat/dt = (2/C)(P_dc/x - theta_hat) + 2 zeta w_e (y - y_hat)``, gradient law
+    ``dtheta_hat/dt = -w_e^2 (C/2) (y - y_hat)``: the estimation error system is linear and
+    time-invariant, ``s^2 + 2 zeta w_e s + w_e^2``; projection to ``[1/r_max, 1/r_min]``, frozen
+    while saturated; certainty-equivalence control law (that of
+    :class:`PracticalBacksteppingController` with theta_hat and its rate in ``d alpha/dt``).
+    Internal ``r_est = 1/theta_hat`` [ohm].
     """
 
     kind: ClassVar[ControllerKind] = ControllerKind.ADAPTIVE_BSC_PRACTICAL
