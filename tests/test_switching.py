@@ -306,3 +306,33 @@ def test_recording_options() -> None:
     np.testing.assert_array_equal(tw, tf[(tf >= 0.004) & (tf <= 0.006)])
     assert abs(td.size - tf.size / 4) <= 2
     np.testing.assert_array_equal(full.v_dc, res.v_dc)  # recording does not change the run
+
+
+# ----------------------------------------------------------------------------- closed loop
+@pytest.mark.parametrize("preset", ["practical-bsc", "practical-adaptive", "practical-load-id"])
+def test_practical_controllers_meet_the_targets_on_the_switching_plant(preset: str) -> None:
+    """Issue 4: the practical controllers, unchanged, on the switched circuit in the paper's
+    scenarios (full 2.5 s), meet issue 3's targets within 20 % (v_dc on the carrier-period
+    average, see metrics.carrier_averaged), and never leave the current and duty limits."""
+    from dataclasses import replace
+
+    from pwmrect.metrics import carrier_averaged, practical_targets
+    from pwmrect.scenario import Scenario
+
+    sc = Scenario.load(preset)
+    res = simulate(
+        sc.plant,
+        sc.build_controller(),
+        sc.references,
+        replace(sc.options, model="switching"),
+        sc.environment,
+        sc.initial,
+        switching_options=SwitchingOptions(record="all"),
+    )
+    targets = practical_targets(carrier_averaged(res), factor=1.2)
+    expected = {"start.settling_1v / bound", "ref_step.settling_1v", "q_step.settling_2pct"}
+    assert expected <= set(targets)
+    failed = {k: v for k, v in targets.items() if not v["ok"]}
+    assert not failed, failed
+    assert res.saturated_count == 0
+    assert float(np.max(res.current_magnitude)) <= 1.2 * PLANT.rating.current_peak
