@@ -132,7 +132,9 @@ def main() -> None:
     print(
         f"pwmrect averaged open-loop benchmark: {T_END} s at Ts = {TS} s, m = {M}, delta = {DELTA}"
     )
-    print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, load average {load:.2f}")
+    print("(medians are only meaningful on an otherwise idle machine; the min is the floor)")
     with tempfile.TemporaryDirectory(prefix="pwmrect-bench-cache-") as cache:
         cold = run_child(cache)
         warm = run_child(cache)
@@ -145,6 +147,11 @@ def main() -> None:
     )
     print(f"  first call, cached kernels (load)   {warm['first_call_s'] * 1e3:8.1f} ms")
     print(f"  second call (compiled, in memory)   {warm['second_call_s'] * 1e3:8.1f} ms")
+    if cold["cache_dir"] != warm["cache_dir"]:
+        print(
+            "  WARNING: the package source changed between the two interpreters (the cache key,\n"
+            "  a hash of the source, differs): the 'cached' call compiled again. Re-run."
+        )
 
     rows = {integ: per_run(integ, ns.runs) for integ in ("euler", "rk4")}
     print()
