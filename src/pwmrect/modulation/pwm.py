@@ -93,7 +93,7 @@ def new_memory() -> FloatArray:
     return mem
 
 
-@jit
+@jit(nrt=False)
 def leg_duty(kind: int, d_d: float, d_q: float, theta: float, leg: int) -> float:
     """Duty ``m_k`` [-] of leg ``leg`` at frame angle ``theta`` [rad] (module docstring)."""
     va = d_d * math.cos(theta) - d_q * math.sin(theta)
@@ -107,7 +107,7 @@ def leg_duty(kind: int, d_d: float, d_q: float, theta: float, leg: int) -> float
     return 0.5 + v
 
 
-@jit
+@jit(nrt=False)
 def _f(
     kind: int,
     d_d: float,
@@ -129,7 +129,7 @@ def _f(
     return m - c
 
 
-@jit
+@jit(nrt=False)
 def _crossing(
     kind: int,
     d_d: float,
@@ -176,7 +176,7 @@ def _crossing(
     return t
 
 
-@jit
+@jit(nrt=False)
 def _emit(
     n: int,
     t: float,
@@ -196,7 +196,7 @@ def _emit(
     return n + 1
 
 
-@jit
+@jit(nrt=False)
 def interval_events(
     kind: int,
     d_d: float,
@@ -342,7 +342,7 @@ def interval_events(
     return n
 
 
-@jit
+@jit(nrt=False)
 def _state_after(
     kind: int, d_d: float, d_q: float, theta0: float, t0: float, half: float, rising: bool, leg: int
 ) -> float:
@@ -351,7 +351,7 @@ def _state_after(
     return 1.0 if (fa > 0.0 if rising else fa >= 0.0) else 0.0
 
 
-@jit
+@jit(nrt=False)
 def _sort_events(
     n: int, ev_t: FloatArray, ev_leg: FloatArray, ev_up: FloatArray, ev_lo: FloatArray
 ) -> None:

@@ -328,7 +328,7 @@ def waveforms_from_buffer(
 # --------------------------------------------------------------------------------------------
 # compiled circuit
 # --------------------------------------------------------------------------------------------
-@jit
+@jit(nrt=False)
 def _grid(
     e_amp: float, theta0: float, omega: float, t0: float, t: float
 ) -> tuple[float, float, float]:
@@ -336,7 +336,7 @@ def _grid(
     return e_amp * math.cos(th), e_amp * math.cos(th - TWO_PI_3), e_amp * math.cos(th + TWO_PI_3)
 
 
-@jit
+@jit(nrt=False)
 def _deriv(
     ia: float,
     ib: float,
@@ -382,7 +382,7 @@ def _deriv(
     return da, db, dc, (idc - g * v) / C
 
 
-@jit
+@jit(nrt=False)
 def _neg_rail(
     ia: float,
     ib: float,
@@ -405,7 +405,7 @@ def _neg_rail(
     return (ca * wa + cb * wb + cc * wc) / n
 
 
-@jit
+@jit(nrt=False)
 def _violation(
     ia: float,
     ib: float,
@@ -437,7 +437,7 @@ def _violation(
     return worst
 
 
-@jit
+@jit(nrt=False)
 def _topology(
     x: FloatArray,
     ea: float,
@@ -539,7 +539,7 @@ def _topology(
             topo[3 + k] = 1.0 if digit == 1 else 0.0
 
 
-@jit
+@jit(nrt=False)
 def _rk4(
     x: FloatArray,
     t: float,
@@ -602,7 +602,7 @@ def _rk4(
             out[k] = 0.0
 
 
-@jit
+@jit(nrt=False)
 def _event_value(
     which: int,
     sign: float,
@@ -622,7 +622,7 @@ def _event_value(
     return -_violation(y[0], y[1], y[2], y[3], ea, eb, ec, topo, p[P_R])
 
 
-@jit
+@jit(nrt=False)
 def _record(
     t: float,
     x: FloatArray,
