@@ -48,20 +48,20 @@ def _scenario(integrator: str) -> tuple[Any, ...]:
 def child() -> None:
     """Runs in a fresh interpreter: import, first call (compile or cache load), second call."""
     t0 = time.perf_counter()
-    import pwmrect
     from pwmrect._jit import cache_dir
+    from pwmrect.sim.simulate import simulate
 
     t_import = time.perf_counter() - t0
     args = _scenario("rk4")
     t1 = time.perf_counter()
-    pwmrect.simulate(*args)
+    simulate(*args)
     t_first = time.perf_counter() - t1
     args_e = _scenario("euler")
     t2 = time.perf_counter()
-    pwmrect.simulate(*args_e)
+    simulate(*args_e)
     t_euler_first = time.perf_counter() - t2
     t3 = time.perf_counter()
-    pwmrect.simulate(*args)
+    simulate(*args)
     t_second = time.perf_counter() - t3
     out = {
         "import_s": t_import,
@@ -96,8 +96,8 @@ def median_ms(fn: Any, runs: int) -> tuple[float, float]:
 
 
 def per_run(integrator: str, runs: int) -> dict[str, float]:
-    import pwmrect
     from pwmrect.sim import loop
+    from pwmrect.sim.simulate import simulate
 
     args = _scenario(integrator)
     captured: dict[str, tuple[Any, ...]] = {}
@@ -109,12 +109,12 @@ def per_run(integrator: str, runs: int) -> dict[str, float]:
 
     loop.run_loop = spy  # type: ignore[assignment]
     try:
-        pwmrect.simulate(*args)
+        simulate(*args)
     finally:
         loop.run_loop = original
     for _ in range(5):  # warm-up
-        pwmrect.simulate(*args)
-    sim_med, sim_min = median_ms(lambda: pwmrect.simulate(*args), runs)
+        simulate(*args)
+    sim_med, sim_min = median_ms(lambda: simulate(*args), runs)
     bare = captured["args"]
     loop_med, loop_min = median_ms(lambda: original(*bare), runs)
     return {"simulate": sim_med, "simulate_min": sim_min, "loop": loop_med, "loop_min": loop_min}
