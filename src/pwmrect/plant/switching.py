@@ -685,10 +685,18 @@ def _segment(
     t = t_start
     ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
     _topology(x, ea, eb, ec, gates, p, g, topo, trial)
+    finished = False
     for _ in range(_MAX_STEPS_PER_SEGMENT):
         rem = t_stop - t
         if rem <= 1e-15 * (1.0 + abs(t_stop)):
+            finished = True
             break
+        if topo[0] + topo[1] + topo[2] < 3.0:
+            # an open leg whose pole has drifted past a rail (a located turn-on that the
+            # topology choice could not honour at once) is re-examined at every step
+            ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
+            if _violation(x[0], x[1], x[2], x[3], ea, eb, ec, topo, p[P_R]) > 0.0:
+                _topology(x, ea, eb, ec, gates, p, g, topo, trial)
         h = h_max if h_max < rem else rem
         _rk4(x, t, h, topo, p, e_amp, theta0, omega, t0, g, y)
         # which events fired over the step?
@@ -769,6 +777,9 @@ def _segment(
         if fired >= 0:
             ea, eb, ec = _grid(e_amp, theta0, omega, t0, t)
             _topology(x, ea, eb, ec, gates, p, g, topo, trial)
+    if not finished:
+        # runaway event loop: stop the run visibly (the loop reports a non-finite state)
+        x[3] = math.nan
 
 
 @jit
