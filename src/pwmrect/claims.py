@@ -66,6 +66,8 @@ V_BAND_ABS = 1.0
 Q_BAND_REL = 0.02
 #: relative band for "R_est follows R"
 R_BAND_REL = 0.02
+#: steady-state errors are means over the last this many seconds of a run [s]
+STEADY_WINDOW = 0.1
 
 
 # ----------------------------------------------------------------------------- measurements
@@ -256,6 +258,12 @@ def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
     out["peak_current"] = float(np.max(result.current_magnitude))
     out["t_peak_current"] = float(result.t[int(np.argmax(result.current_magnitude))])
     out["saturated_samples"] = result.saturated_count
+    tail = result.window(float(result.t[-1]) - STEADY_WINDOW, float(result.t[-1]))
+    out["steady_v_error"] = float(np.mean(result.v_dc_ref[tail] - result.v_dc[tail]))
+    q_ref_end = float(result.q_ref[-1])
+    q_err = float(np.mean(result.q_ref[tail] - result.q[tail]))
+    out["steady_q_error"] = q_err
+    out["steady_q_error_pct"] = 100.0 * abs(q_err) / abs(q_ref_end) if q_ref_end else math.nan
     out["final_v_dc"] = float(result.v_dc[-1])
     out["final_q"] = float(result.q[-1])
     return out
@@ -415,7 +423,10 @@ def _verdict(
         return "reproduced", (
             f"paper mode matches through {artifact_reason}; practical mode matches as well"
         )
-    return f"artifact of {artifact_reason}", artifact_reason
+    short = artifact_reason
+    for sep in (" (", ":"):
+        short = short.split(sep)[0]
+    return f"artifact of {short.strip()}", artifact_reason
 
 
 def build_claims(
@@ -476,6 +487,13 @@ def build_claims(
         ok_x = pred(mx)
         feasible = _feasible(a_paper, transient, i_lim)
         verdict, reason = _verdict(ok_p, ok_x, feasible, artifact_reason, fail_reason)
+        if verdict.startswith("artifact of") and a_paper is not None:
+            peaks = a_paper if transient is None else a_paper["transients"].get(transient, {})
+            if "peak_duty" in peaks and "peak_current" in peaks:
+                verdict += (
+                    f" (peak duty {peaks['peak_duty']:.3g}, peak current "
+                    f"{peaks['peak_current']:.3g} A)"
+                )
         a_x = analyses.get(practical_run)
         if transient in ("start", "ref_step") and a_x is not None:
             tr_x = a_x["transients"].get(transient, {})
@@ -776,6 +794,11 @@ def build_claims(
     return claims
 
 
+def _cell(text: str) -> str:
+    """A markdown table cell: pipes escaped."""
+    return text.replace("|", "\\|")
+
+
 def claims_markdown(claims: list[Claim]) -> str:
     """``claims.md``: a table of the claims and the definitions."""
     lines = [
@@ -792,10 +815,14 @@ def claims_markdown(claims: list[Claim]) -> str:
         "|---|---|---|---|---|",
     ]
     for c in claims:
-        lines.append(
-            f"| {c.text} | {c.paper_value} | {_fmt(c.measured_paper, c.unit)} | "
-            f"{_fmt(c.measured_practical, c.unit)} | **{c.verdict}** |"
+        cells = (
+            c.text,
+            c.paper_value,
+            _fmt(c.measured_paper, c.unit),
+            _fmt(c.measured_practical, c.unit),
+            f"**{c.verdict}**",
         )
+        lines.append("| " + " | ".join(_cell(x) for x in cells) + " |")
     lines += ["", "## Details", ""]
     for c in claims:
         lines += [
@@ -810,3 +837,65 @@ def claims_markdown(claims: list[Claim]) -> str:
             "",
         ]
     return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- practical targets
+@dataclass
+class Target:
+    """One practical-mode target of issue 3 and its measured value."""
+
+    run: str
+    name: str
+    limit: float
+    unit: str
+    measured: float | None
+    passed: bool | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def practical_targets(
+    run: str, analysis: dict[str, Any] | None, slack: float = 1.0, current_limit: float = 32.0
+) -> list[Target]:
+    """The practical-mode targets of issue 3, measured on one run.
+
+    ``slack`` multiplies every limit (issue 4: the switching plant meets the same targets within
+    20 %, ``slack = 1.2``); the SVPWM limit and the rating are never relaxed. Targets: within the
+    limits at every sample (|D| <= 1/sqrt(3), |i| <= 32 A); start-up within 2.5 x its physical
+    bound (+-1 V band); 1000 -> 800 V back within +-1 V in <= 40 ms with an excursion below
+    800 V <= 10 V; load step dip <= 3 V and back within +-0.1 V in <= 30 ms; Q step settled to
+    2 % in <= 5 ms disturbing v_dc by <= 0.5 V; steady-state errors (mean over the last
+    ``STEADY_WINDOW``) < 0.05 V and < 1 % of Q*; R_est within 2 % of the new load within 50 ms
+    of the load step and staying there.
+    """
+    out: list[Target] = []
+
+    def add(name: str, limit: float, unit: str, value: Any, relax: bool = True) -> None:
+        lim = limit * slack if relax else limit
+        v = None if value is None else float(value)
+        ok = None if v is None or math.isnan(v) else bool(v <= lim)
+        out.append(Target(run, name, lim, unit, v, ok))
+
+    a = analysis or {}
+    tr = a.get("transients", {})
+    add("peak abs(D) (SVPWM limit)", DUTY_LIMIT * (1 + 1e-9), "-", a.get("peak_duty"), relax=False)
+    add("peak abs(i) (rating)", current_limit * (1 + 1e-9), "A", a.get("peak_current"), relax=False)
+    st = tr.get("start", {})
+    add("start-up +-1 V / physical bound", 2.5, "-", st.get("bound_ratio"))
+    rs = tr.get("ref_step", {})
+    add("1000 -> 800 V back within +-1 V", 0.040, "s", rs.get("settling_1v"))
+    add("1000 -> 800 V excursion below 800 V", 10.0, "V", rs.get("overshoot"))
+    if "load_step" in tr:
+        ls = tr["load_step"]
+        add("load step dip", 3.0, "V", ls.get("undershoot"))
+        add("load step back within +-0.1 V", 0.030, "s", ls.get("extra", {}).get("settling_0p1v"))
+    qs = tr.get("q_step", {})
+    add("Q step settled to 2 %", 0.005, "s", qs.get("settling_2pct"))
+    add("Q step v_dc disturbance", 0.5, "V", qs.get("extra", {}).get("v_dc_disturbance"))
+    sv = a.get("steady_v_error")
+    add("steady-state abs(v_dc error)", 0.05, "V", None if sv is None else abs(sv))
+    add("steady-state abs(Q error) / Q*", 1.0, "%", a.get("steady_q_error_pct"))
+    if "r_est" in a:
+        add("R_est within 2 % after the load step", 0.050, "s", a["r_est"].get("t_within_2pct"))
+    return out

@@ -358,6 +358,7 @@ def _report(
             lines.append(f"- `{o.spec.id}`: {o.status}; no estimate after the load step.")
     for mode, path in r_figs.items():
         lines += ["", f"![R_est {mode}]({path.relative_to(out_dir).as_posix()})"]
+    lines += _targets_section(outcomes)
     lines += _switching_section(outcomes)
     for mode, heading in (
         ("paper", "Paper mode figures"),
@@ -374,6 +375,43 @@ def _report(
             lines.append("")
     lines += ["", claims_md.replace("# The paper's claims, measured", "## The paper's claims")]
     return "\n".join(lines) + "\n"
+
+
+def _targets(outcomes: Sequence[Outcome]) -> list[Any]:
+    from .claims import practical_targets
+
+    out: list[Any] = []
+    for o in outcomes:
+        limit = float(o.plant.rating.current_peak) if o.plant is not None else 32.0
+        if o.spec.mode == "practical":
+            out += practical_targets(o.spec.id, o.analysis, current_limit=limit)
+        elif o.spec.mode == "switching":
+            out += practical_targets(o.spec.id, o.analysis, slack=1.2, current_limit=limit)
+    return out
+
+
+def _targets_section(outcomes: Sequence[Outcome]) -> list[str]:
+    """Issue 3's practical-mode targets (and issue 4's, within 20 %, on the switching plant)."""
+    targets = _targets(outcomes)
+    if not targets:
+        return []
+    lines = [
+        "",
+        "## Practical-mode targets (issue 3; switching plant: within 20 %, issue 4)",
+        "",
+        "Limits are never relaxed; definitions in `pwmrect/claims.py:practical_targets`.",
+        "",
+        "| run | target | limit | measured | pass |",
+        "|---|---|---|---|---|",
+    ]
+    for t in targets:
+        if t.unit == "s":
+            lim, val = f"{1e3 * t.limit:.3g} ms", f"{_ms(t.measured)} ms"
+        else:
+            lim, val = f"{t.limit:.3g} {t.unit}", f"{_num(t.measured, 3)} {t.unit}"
+        verdict = "n/a" if t.passed is None else ("yes" if t.passed else "**NO**")
+        lines.append(f"| {t.run} | {t.name} | {lim} | {val} | {verdict} |")
+    return lines
 
 
 def _switching_section(outcomes: Sequence[Outcome]) -> list[str]:
@@ -461,7 +499,7 @@ def _print_table(outcomes: Sequence[Outcome], claims: Sequence[Any], out_dir: Pa
     ctab.add_column("claim")
     ctab.add_column("verdict")
     for c in claims:
-        ctab.add_row(c.id, c.verdict if len(c.verdict) < 60 else c.verdict[:57] + "...")
+        ctab.add_row(c.id, c.verdict)
     console.print(ctab)
     console.print(f"report: {out_dir / 'report.md'}  claims: {out_dir / 'claims.md'}")
 
@@ -508,7 +546,10 @@ def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: flo
     write_json(stage / "claims.json", [c.to_dict() for c in claims])
     write_json(
         stage / "summary.json",
-        {o.spec.id: {"status": o.status, "analysis": o.analysis} for o in outcomes},
+        {
+            "runs": {o.spec.id: {"status": o.status, "analysis": o.analysis} for o in outcomes},
+            "targets": [t.to_dict() for t in _targets(outcomes)],
+        },
     )
     wall = time.perf_counter() - t_start
     report = _report(outcomes, figs, r_figs, cmd, out_dir, wall)
