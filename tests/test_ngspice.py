@@ -1,0 +1,242 @@
+"""Validation against ngspice (pwmrect.validate.ngspice): netlist, runner, parser, comparison.
+
+Everything that needs ngspice runs the REAL program (no mock anywhere); those tests are skipped
+only when ngspice is not installed (``.ci/run`` installs it with apt-get).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pwmrect import paper_plant
+from pwmrect.errors import PwmrectError
+from pwmrect.modulation.pwm import gate_edges
+from pwmrect.plant.averaged import open_loop_steady_state
+from pwmrect.validate import ngspice as ng
+
+PLANT = paper_plant()
+F = PLANT.grid.frequency
+W = PLANT.grid.omega
+HAVE_NGSPICE = shutil.which("ngspice") is not None
+needs_ngspice = pytest.mark.skipif(
+    not HAVE_NGSPICE, reason="ngspice is not installed (apt-get install ngspice)"
+)
+
+
+@pytest.fixture(scope="module")
+def op_1000_100() -> ng.OperatingPoint:
+    return ng.operating_point(PLANT, 1000.0, 100.0)
+
+
+def _pwl_points(netlist: str, source: str) -> np.ndarray:
+    """The (t, v) points of PWL source ``source`` in a netlist (continuation lines joined)."""
+    text = netlist.replace("\n+ ", " ")
+    m = re.search(rf"^{source} \S+ 0 PWL\((.*?)\)", text, flags=re.MULTILINE | re.DOTALL)
+    assert m is not None, source
+    vals = np.array([float(x) for x in m.group(1).split()])
+    return vals.reshape(-1, 2)
+
+
+# ----------------------------------------------------------------------------- operating points
+@pytest.mark.parametrize(
+    "v_dc, load", [(800.0, 200.0), (1000.0, 200.0), (800.0, 100.0), (1000.0, 100.0)]
+)
+def test_operating_points_hit_the_averaged_target(v_dc: float, load: float) -> None:
+    op = ng.operating_point(PLANT, v_dc, load)
+    i_d, i_q, v = open_loop_steady_state(PLANT, op.modulation_index, op.angle_deg, load)
+    assert v == pytest.approx(v_dc, rel=1e-12)
+    assert (op.i_d0, op.i_q0, op.v_dc0) == (i_d, i_q, v)
+    # delta is the unity-power-factor angle rounded to 0.01 deg: |i_q| stays small
+    assert op.angle_deg == round(op.angle_deg, 2) < 0.0
+    assert abs(i_q) < 0.01 * i_d
+    assert sum(op.initial_abc()) == 0.0
+
+
+# ----------------------------------------------------------------------------- netlist writer
+def test_netlist_nodes_elements_and_initial_state(op_1000_100: ng.OperatingPoint) -> None:
+    op = op_1000_100
+    t_end = 2e-3
+    edges, states = ng.modulator_edges("svpwm", op, PLANT, 10e3, t_end)
+    net = ng.write_netlist(PLANT, op, edges, states, t_end)
+    circuit = net.split(".control")[0]
+    lines = [ln for ln in circuit.splitlines() if ln and not ln.startswith(("*", "+", "."))]
+    first = [ln.split()[0].lower() for ln in lines]
+    # six switches, six diodes, three inductors, three grid and three gate sources
+    assert sum(1 for n in first if n.startswith("s")) == 6
+    assert sum(1 for n in first if n.startswith("d")) == 6
+    assert sorted(n for n in first if n.startswith("l")) == ["la", "lb", "lc"]
+    assert sorted(n for n in first if n.startswith("v")) == ["va", "vb", "vc", "vga", "vgb", "vgc"]
+    # node names: grid e*, filter midpoint x*, poles p*, rails dcp/dcn, gates gate*
+    for k, ph in enumerate("abc"):
+        assert re.search(rf"^V{ph} e{ph} 0 SIN\(0 311 60 0 0 {-120 * k}\)$", net, re.M)
+        assert re.search(rf"^R{ph} e{ph} x{ph} 0.1$", net, re.M)
+        assert re.search(rf"^L{ph} x{ph} p{ph} 0.012 IC=", net, re.M)
+        assert re.search(rf"^S{ph}u p{ph} dcp gate{ph} 0 swu$", net, re.M)
+        assert re.search(rf"^S{ph}l dcn p{ph} 0 gate{ph} swl$", net, re.M)
+        assert re.search(rf"^D{ph}u p{ph} dcp dsw$", net, re.M)
+        assert re.search(rf"^D{ph}l dcn p{ph} dsw$", net, re.M)
+    ic = [float(x) for x in re.findall(r"^L\w x\w p\w \S+ IC=(\S+)$", net, re.M)]
+    np.testing.assert_allclose(ic, op.initial_abc(), rtol=1e-14)
+    assert f"Cdc dcp dcn 0.0033 IC={op.v_dc0:.15g}" in net
+    assert "Rload dcp dcn 100" in net
+    # lower switch: complement of the same gate (threshold -0.5 on -v(gate))
+    assert "SW(VT=0.5 VH=0 RON=0.001" in net and "SW(VT=-0.5 VH=0 RON=0.001" in net
+    assert ".options method=gear" in net and "uic" in net and "wrdata" in net
+
+
+@pytest.mark.parametrize("kind", ["svpwm", "spwm"])
+def test_pwl_edges_are_the_modulators_edges(kind: str, op_1000_100: ng.OperatingPoint) -> None:
+    """Every ramp of the gate sources is centred on an edge of gate_edges, leg by leg, and
+    the levels follow the modulator's upper-switch states."""
+    op = op_1000_100
+    t_end = 5e-3
+    d_d, d_q = op.duty
+    edges, states = gate_edges(kind, d_d, d_q, W, -0.5 * math.pi, 10e3, t_end)
+    e2, s2 = ng.modulator_edges(kind, op, PLANT, 10e3, t_end)
+    np.testing.assert_array_equal(edges, e2)
+    np.testing.assert_array_equal(states, s2)
+    settings = ng.NgspiceSettings()
+    net = ng.write_netlist(PLANT, op, edges, states, t_end, settings)
+    for k, ph in enumerate("abc"):
+        pts = _pwl_points(net, f"Vg{ph}")
+        assert pts[0, 0] == 0.0 and pts[0, 1] == states[0, k]
+        change = np.nonzero(np.diff(states[:, k]) != 0)[0] + 1
+        expected = edges[change]
+        ramps = pts[1:].reshape(-1, 2, 2)  # (start, end) of each ramp
+        centres = 0.5 * (ramps[:, 0, 0] + ramps[:, 1, 0])
+        np.testing.assert_allclose(centres, expected, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            ramps[:, 1, 0] - ramps[:, 0, 0], settings.gate_rise_time, rtol=1e-6
+        )
+        np.testing.assert_array_equal(ramps[:, 1, 1], states[change, k])
+        np.testing.assert_array_equal(ramps[:, 0, 1], states[change - 1, k])
+        assert expected.size > 2 * t_end * 10e3 - 4  # a turn-on and a turn-off per period
+
+
+def test_leg_pwl_refuses_non_increasing_edges() -> None:
+    with pytest.raises(PwmrectError):
+        ng.leg_pwl(np.array([0.0, 1e-5, 1e-5]), np.array([[0], [1], [0]]), 0, 1e-8)
+
+
+# ----------------------------------------------------------------------------- metrics
+def test_waveform_metrics_on_known_signals() -> None:
+    """Non-uniform samples of a known three-phase set: P, Q, I1, THDs are exact."""
+    rng = np.random.default_rng(1)
+    t = np.sort(np.concatenate([[0.0, 0.1], rng.uniform(0.0, 0.1, 400000)]))
+    wt = W * t
+    k = np.arange(3) * 2.0 * math.pi / 3.0
+    e = 311.0 * np.sin(wt[:, None] - k)
+    phi = math.radians(-20.0)  # current lags by 20 deg: Q > 0
+    i1, i5, i_rip = 10.0, 0.3, 0.05
+    i = (
+        i1 * np.sin(wt[:, None] - k + phi)
+        + i5 * np.sin(5.0 * (wt[:, None] - k))
+        + i_rip * np.sin(2.0 * math.pi * 10020.0 * t)[:, None]
+    )
+    v = 800.0 + 0.2 * np.sin(6.0 * wt)
+    m = ng.waveform_metrics(t, e, i, v, F, 1.0 / F, 3)
+    assert m.p == pytest.approx(1.5 * 311.0 * i1 * math.cos(phi), rel=2e-6)
+    assert m.q == pytest.approx(-1.5 * 311.0 * i1 * math.sin(phi), rel=2e-5)
+    assert m.s == pytest.approx(1.5 * 311.0 * i1, rel=2e-6)
+    assert m.i1 == pytest.approx(i1, rel=2e-6)
+    assert m.thd_50 == pytest.approx(i5 / i1, rel=1e-4)
+    assert m.thd_sw == pytest.approx(math.hypot(i5, i_rip) / i1, rel=1e-3)
+    assert m.v_dc == pytest.approx(800.0, rel=1e-9)
+    assert m.v_dc_ripple == pytest.approx(0.4, rel=1e-3)
+
+
+# ----------------------------------------------------------------------------- runner, parser
+def test_missing_ngspice_names_the_install_command() -> None:
+    with pytest.raises(PwmrectError, match=r"apt-get install ngspice"):
+        ng.find_ngspice("ngspice-not-installed-here")
+
+
+RC_NETLIST = """* RC step through real ngspice
+V1 in 0 DC 10
+R1 in out 1k
+C1 out 0 1u IC=0
+.control
+set wr_singlescale
+set wr_vecnames
+option numdgt=15
+tran 1e-5 5e-3 0 1e-5 uic
+wrdata waveforms.dat v(out) i(v1)
+quit
+.endc
+.end
+"""
+
+
+@needs_ngspice
+def test_parser_reads_real_ngspice_output(tmp_path: Path) -> None:
+    data, wall = ng.run_ngspice(RC_NETLIST, tmp_path, timeout=60.0)
+    assert wall > 0.0 and (tmp_path / "ngspice.log").exists()
+    assert set(data) == {"time", "v(out)", "i(v1)"}
+    t = data["time"]
+    assert t.size > 400 and np.all(np.diff(t) >= 0.0)
+    assert t[-1] == pytest.approx(5e-3, rel=1e-9)
+    tau = 1e3 * 1e-6
+    np.testing.assert_allclose(data["v(out)"], 10.0 * (1.0 - np.exp(-t / tau)), atol=2e-3)
+    # ngspice's source current flows into the + terminal: -(10 - v)/R
+    np.testing.assert_allclose(data["i(v1)"], -(10.0 - data["v(out)"]) / 1e3, atol=1e-9)
+    # the same file through the parser directly
+    again = ng.parse_wrdata(tmp_path / "waveforms.dat")
+    np.testing.assert_array_equal(again["v(out)"], data["v(out)"])
+
+
+def test_parser_refuses_malformed_files(tmp_path: Path) -> None:
+    p = tmp_path / "bad.dat"
+    p.write_text("1.0 2.0\n3.0 4.0\n")
+    with pytest.raises(PwmrectError, match="header"):
+        ng.parse_wrdata(p)
+    p.write_text(" time v(a)\n 0.0 1.0 2.0\n")
+    with pytest.raises(PwmrectError, match="columns"):
+        ng.parse_wrdata(p)
+    p.write_text("")
+    with pytest.raises(PwmrectError, match="empty"):
+        ng.parse_wrdata(p)
+
+
+@needs_ngspice
+def test_ngspice_errors_and_timeouts_are_reported(tmp_path: Path) -> None:
+    with pytest.raises(PwmrectError, match="ngspice failed"):
+        ng.run_ngspice("* broken\nR1 a 0 1k\n.control\ntran 1u 1m\nquit\n.endc\n.end\n", tmp_path)
+    slow = RC_NETLIST.replace("tran 1e-5 5e-3 0 1e-5 uic", "tran 1e-9 10 0 1e-9 uic")
+    with pytest.raises(PwmrectError, match="did not finish within"):
+        ng.run_ngspice(slow, tmp_path / "slow", timeout=0.5)
+
+
+# ----------------------------------------------------------------------------- comparison
+@needs_ngspice
+def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
+    """`pwmrect validate --quick`: one point (1000 V, 100 ohm), 1 + 3 grid cycles, real ngspice;
+    every target met and every output file written."""
+    out = tmp_path / "validation"
+    lines: list[str] = []
+    code = ng.validate(out, quick=True, echo=lines.append)
+    assert code == 0, "\n".join(lines)
+    for name in ("validation.md", "validation.json", "currents.png", "netlist_1000V-100ohm.cir"):
+        assert (out / name).is_file(), name
+    payload = json.loads((out / "validation.json").read_text())
+    assert payload["all_targets_met"] is True and payload["misses"] == []
+    (point,) = payload["points"]
+    err = point["errors"]["switching"]
+    # the circuit is the same: far inside the targets (measured ~2e-7, 2e-6, 4e-6, 1e-6)
+    assert abs(err["v_dc"]) < 1e-5
+    assert abs(err["p"]) < 5e-5
+    assert abs(err["q_over_s"]) < 1e-4
+    assert abs(err["thd_sw"]) < 0.01
+    assert point["metrics"]["ngspice"]["v_dc"] == pytest.approx(1000.0, rel=1e-4)
+    assert point["timings"]["ngspice"] > 0.0 and point["timings"]["switching"] > 0.0
+    md = (out / "validation.md").read_text()
+    assert "| mean v_dc | V |" in md and "**MISS**" not in md
+    # the netlist written is the one that ran
+    cir = (out / "netlist_1000V-100ohm.cir").read_text()
+    assert cir.count("\nS") == 6 and "wrdata" in cir
