@@ -17,7 +17,9 @@ from .open_loop import OpenLoop
 Factory = Callable[[dict[str, Any], PlantParams], Controller]
 
 
-def take(table: dict[str, Any], allowed: dict[str, Any], prefix: str = "controller") -> dict[str, Any]:
+def take(
+    table: dict[str, Any], allowed: dict[str, Any], prefix: str = "controller"
+) -> dict[str, Any]:
     """Merge ``table`` over the defaults ``allowed``; refuse any key not in ``allowed``."""
     unknown = sorted(set(table) - set(allowed))
     if unknown:
@@ -139,7 +141,9 @@ def _practical(kind: str) -> Factory:
 
 def _not_yet(kind: str, mode: str) -> Factory:
     def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
-        raise NotImplementedYet(f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet")
+        raise NotImplementedYet(
+            f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet"
+        )
 
     return factory
 
@@ -166,7 +170,9 @@ def build_controller(table: dict[str, Any], plant: PlantParams) -> Controller:
     if key not in FACTORIES:
         modes = sorted(m for k, m in FACTORIES if k == kind)
         if modes:
-            raise ParameterError("controller.mode", f"{mode!r} not available for {kind!r}; use {modes}")
+            raise ParameterError(
+                "controller.mode", f"{mode!r} not available for {kind!r}; use {modes}"
+            )
         raise ParameterError("controller.kind", f"unknown kind {kind!r}; one of {kinds()}")
     return FACTORIES[key](table, plant)
 
