@@ -105,7 +105,9 @@ def simulate(
         options.model, params, initial, switching_options, options
     )
 
-    ref = np.empty((n + 1, 2))
+    # Per-sample tables are allocated column-major (shape (N+1, k), F order) so that every
+    # recorded column is a contiguous view the Result can keep without a copy.
+    ref = np.empty((2, n + 1)).T
     ref[:, 0] = references.v_dc.sample(n, ts)
     ref[:, 1] = references.q.sample(n, ts)
     e_amp = (
@@ -123,9 +125,9 @@ def simulate(
     g_load = 1.0 / r_load
 
     controller.reset()
-    out_meas = np.empty((n + 1, 3))
-    out_ctrl = np.empty((n + 1, N_OUT))
-    out_duty = np.empty((n + 1, 2))
+    out_meas = np.empty((3, n + 1)).T
+    out_ctrl = np.empty((N_OUT, n + 1)).T
+    out_duty = np.empty((2, n + 1)).T
     out_sat = np.zeros(n + 1, dtype=np.bool_)
     fine, fine_count = _fine_buffers(kind, switching_options, n, ts)
     mod_kind = int(ModulationKind.from_name(options.modulation))
@@ -157,9 +159,7 @@ def simulate(
         raise SimulationDiverged(t_fail, state_names[i_fail], float(x_fail))
 
     t = np.arange(n + 1, dtype=np.float64) * ts
-    internals = {
-        name: out_ctrl[:, 2 + j].copy() for j, name in enumerate(controller.internal_names)
-    }
+    internals = {name: out_ctrl[:, 2 + j] for j, name in enumerate(controller.internal_names)}
     meta: dict[str, Any] = {
         "pwmrect_version": __version__,
         "plant": _params_dict(params),
@@ -174,19 +174,19 @@ def simulate(
         waveforms = switching.waveforms_from_buffer(fine, fine_count)
     result = Result(
         t=t,
-        i_d=out_meas[:, 0].copy(),
-        i_q=out_meas[:, 1].copy(),
-        v_dc=out_meas[:, 2].copy(),
-        v_dc_ref=ref[:, 0].copy(),
-        q_ref=ref[:, 1].copy(),
+        i_d=out_meas[:, 0],
+        i_q=out_meas[:, 1],
+        v_dc=out_meas[:, 2],
+        v_dc_ref=ref[:, 0],
+        q_ref=ref[:, 1],
         e_d=e_amp,
         e_q=np.zeros(n + 1),
         omega=omega,
         r_load=r_load,
-        d_d=out_duty[:, 0].copy(),
-        d_q=out_duty[:, 1].copy(),
-        d_d_command=out_ctrl[:, 0].copy(),
-        d_q_command=out_ctrl[:, 1].copy(),
+        d_d=out_duty[:, 0],
+        d_q=out_duty[:, 1],
+        d_d_command=out_ctrl[:, 0],
+        d_q_command=out_ctrl[:, 1],
         saturated=out_sat,
         internals=internals,
         metadata=meta,
