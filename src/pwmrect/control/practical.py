@@ -133,8 +133,9 @@ SQRT3 = math.sqrt(3.0)
     P_EST_Z,
     P_GAMMA,
     P_WFF,
-) = range(28)
-N_P = 28
+    P_KQI,
+) = range(29)
+N_P = 29
 
 # ---------------------------------------------------------------- state vector layout
 (
@@ -168,8 +169,10 @@ N_P = 28
     S_FF,
     S_FFD,
     S_FFU,
-) = range(30)
-N_S = 30
+    S_SIGQ,
+    S_EIQ,
+) = range(32)
+N_S = 32
 
 MODE_KNOWN_LOAD = 0
 MODE_OBSERVER = 1
@@ -257,6 +260,8 @@ def practical_core(
         s[S_FFD] = 0.0
         s[S_FFU] = i_d
         s[S_ETA] = 0.0
+        s[S_SIGQ] = 0.0
+        s[S_EIQ] = 0.0
         s[S_Z1] = 0.0
         s[S_THETA] = p[P_THETA0]
         s[S_THDOT] = 0.0
@@ -280,6 +285,7 @@ def practical_core(
     s[S_FF], s[S_FFD] = prefilter2_advance(s[S_FF], s[S_FFD], s[S_FFU], p[P_WFF], dt)
     if not frozen:
         s[S_ETA] += dt * s[S_Z1]
+        s[S_SIGQ] += dt * s[S_EIQ]
 
     # ------------------------------------------------ load-conductance estimate
     theta = s[S_THETA]
@@ -368,7 +374,8 @@ def practical_core(
     z2 = p_net - alpha
 
     # ------------------------------------------------ reactive loop (i_q, -r/L)
-    iq_dot = iqr_d - kq * (i_q - iqr)
+    e_iq = i_q - iqr
+    iq_dot = iqr_d - kq * e_iq - p[P_KQI] * s[S_SIGQ]
     v_q = e_q - r * i_q - wl * i_d - L * iq_dot
 
     # ------------------------------------------------ adaptation rate used in d alpha/dt
@@ -423,6 +430,7 @@ def practical_core(
     s[S_IU] = u_slow
     s[S_FFU] = id_ff
     s[S_Z1] = z1
+    s[S_EIQ] = e_iq
     s[S_DD] = d_d
     s[S_DQ] = d_q
     s[S_ID] = i_d
@@ -499,6 +507,9 @@ class PracticalGains(_Positive):
         Step-2 gain on the power error z2 [1/s] (paper's k_s, eq:up).
     k_q : float
         Reactive-current loop gain [1/s] (paper's k_q, eq:uq, with -r/L).
+    k_qi : float
+        Integral gain of the reactive-current loop [1/s^2] (robustness to L, r and converter
+        voltage errors; 0 disables).
     k_i : float
         Integral gain on z1 [1/s^2] (0 disables; the plain BSC uses it so that it does not need
         R exactly).
@@ -510,9 +521,10 @@ class PracticalGains(_Positive):
     k_v: float = 1500.0
     k_s: float = 1500.0
     k_q: float = 3000.0
+    k_qi: float = 2e6
     k_i: float = 0.0
     coupling: float = 1000.0
-    _nonneg: ClassVar[tuple[str, ...]] = ("k_i",)
+    _nonneg: ClassVar[tuple[str, ...]] = ("k_i", "k_qi")
 
 
 @dataclass(frozen=True)
@@ -700,6 +712,7 @@ class _PracticalBase(Controller):
         p[P_EST_Z] = est.damping
         p[P_GAMMA] = est.gamma
         p[P_WFF] = tr.feedforward_bandwidth
+        p[P_KQI] = g.k_qi
         return p
 
     def initial_state(self) -> FloatArray:
@@ -793,6 +806,13 @@ class PracticalAdaptiveController(_PracticalBase):
     )
     _mode = MODE_OBSERVER
 
+    @classmethod
+    def default_gains(cls) -> PracticalGains:
+        """Defaults with the integral action ``k_i = 5e5 1/s^2`` as for the plain BSC: the
+        estimator is separate from the control law, so the integral (a lumped estimate of the
+        power the model misses: L, r, converter errors) does not disturb the identification."""
+        return PracticalGains(k_i=5e5)
+
     def _theta0(self) -> float:
         return 1.0 / self.estimator.r_initial
 
@@ -821,10 +841,23 @@ class LoadIdentifyingController(PracticalAdaptiveController):
     name: ClassVar[str] = "load-identifying-bsc"
     _mode = MODE_TUNING
 
+    @classmethod
+    def default_gains(cls) -> PracticalGains:
+        """Defaults WITHOUT integral action (``k_i = 0``): at a set point a constant power
+        regressor (1) and the load regressor (x) are collinear, so an integral would take over
+        part of the load and break the identification (and the Lyapunov function (5) of
+        docs/adaptive-design.md does not include it)."""
+        return PracticalGains()
+
 
 def default_gains(kind: str) -> PracticalGains:
     """Tuned default gains of a practical design (``"bsc"``, ``"adaptive-bsc"``,
     ``"load-identifying-bsc"``)."""
-    if kind == "bsc":
-        return PracticalBacksteppingController.default_gains()
-    return PracticalGains()
+    classes: dict[str, type[_PracticalBase]] = {
+        "bsc": PracticalBacksteppingController,
+        "adaptive-bsc": PracticalAdaptiveController,
+        "load-identifying-bsc": LoadIdentifyingController,
+    }
+    if kind not in classes:
+        raise ParameterError("controller.kind", f"no practical design {kind!r}")
+    return classes[kind].default_gains()
