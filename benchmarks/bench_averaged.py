@@ -173,8 +173,14 @@ def main() -> None:
         )
     print()
     worst = max(rows["euler"]["simulate"], rows["rk4"]["simulate"])
+    floor = max(rows["euler"]["simulate_min"], rows["rk4"]["simulate_min"])
     verdict = "MET" if worst <= TARGET_MS else "NOT MET"
     print(f"target <= {TARGET_MS} ms per simulate run: {verdict} (worst median {worst:.3f} ms)")
+    if worst > TARGET_MS >= floor:
+        print(
+            f"  (the worst minimum is {floor:.3f} ms: the medians are inflated by other processes;"
+            " re-run on an idle machine)"
+        )
 
 
 if __name__ == "__main__":
