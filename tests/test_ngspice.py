@@ -222,7 +222,12 @@ def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
     lines: list[str] = []
     code = ng.validate(out, quick=True, echo=lines.append)
     assert code == 0, "\n".join(lines)
-    for name in ("validation.md", "validation.json", "currents.png", "netlist_1000V-100ohm.cir"):
+    for name in (
+        "validation.md",
+        "validation.json",
+        "currents.png",
+        "netlist_1000V-100ohm_svpwm.cir",
+    ):
         assert (out / name).is_file(), name
     payload = json.loads((out / "validation.json").read_text())
     assert payload["all_targets_met"] is True and payload["misses"] == []
@@ -238,5 +243,5 @@ def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
     md = (out / "validation.md").read_text()
     assert "| mean v_dc | V |" in md and "**MISS**" not in md
     # the netlist written is the one that ran
-    cir = (out / "netlist_1000V-100ohm.cir").read_text()
+    cir = (out / netlist).read_text()
     assert cir.count("\nS") == 6 and "wrdata" in cir

@@ -501,6 +501,7 @@ def run_ngspice(
     out = workdir / output_file
     if out.exists():
         out.unlink()
+    cpu0 = _children_cpu()
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(
@@ -517,6 +518,7 @@ def run_ngspice(
             "raise the timeout"
         ) from exc
     wall = time.perf_counter() - t0
+    _LAST_CPU[0] = _children_cpu() - cpu0
     log = proc.stdout + "\n--- stderr ---\n" + proc.stderr
     (workdir / "ngspice.log").write_text(log)
     aborted = "simulation(s) aborted" in log or "Timestep too small" in log
@@ -527,6 +529,19 @@ def run_ngspice(
             f"log {workdir / 'ngspice.log'}: {tail}"
         )
     return parse_wrdata(out), wall
+
+
+#: CPU time [s] of the last ngspice process (user + system), see :func:`run_ngspice`
+_LAST_CPU = [math.nan]
+
+
+def _children_cpu() -> float:
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return math.nan
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return float(ru.ru_utime + ru.ru_stime)
 
 
 def parse_wrdata(path: Path) -> dict[str, FloatArray]:
@@ -761,6 +776,9 @@ class NgspiceRun:
         DC voltage [V].
     wall_time : float
         Wall time of the ngspice process [s].
+    cpu_time : float
+        CPU time (user + system) of the ngspice process [s]; unlike the wall time it does not
+        grow when other processes share the machine.
     netlist : str
         The netlist that ran.
     n_edges : int
@@ -772,6 +790,7 @@ class NgspiceRun:
     i_abc: FloatArray
     v_dc: FloatArray
     wall_time: float
+    cpu_time: float
     netlist: str
     n_edges: int
 
@@ -831,6 +850,7 @@ def run_ngspice_open_loop(
         i_abc=np.column_stack([data["i(la)"], data["i(lb)"], data["i(lc)"]]),
         v_dc=data["v(dcp,dcn)"],
         wall_time=wall,
+        cpu_time=_LAST_CPU[0],
         netlist=netlist,
         n_edges=int(edges.size),
     )
@@ -868,6 +888,7 @@ class PwmrectRun:
     i_abc: FloatArray
     v_dc: FloatArray
     wall_time: float
+    cpu_time: float
     dq: FloatArray | None = None
 
 
@@ -905,6 +926,7 @@ def run_switching(
     inputs = _pwmrect_inputs(params, op, t_sim)
     sim = SimOptions(t_end=t_sim, ts=ts, model="switching", modulation=modulation)  # type: ignore[arg-type]
     t0 = time.perf_counter()
+    c0 = time.process_time()
     res = simulate(
         inputs["params"],
         inputs["controller"],
@@ -915,6 +937,7 @@ def run_switching(
         switching_options=opts,
     )
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     w = res.waveforms
     if w is None:
         raise PwmrectError("the switching plant recorded no waveforms")
@@ -925,6 +948,7 @@ def run_switching(
         i_abc=np.column_stack([w["i_a"], w["i_b"], w["i_c"]]),
         v_dc=np.asarray(w["v_dc"]),
         wall_time=wall,
+        cpu_time=cpu,
     )
 
 
@@ -950,6 +974,7 @@ def run_averaged(
         modulation=modulation,  # type: ignore[arg-type]
     )
     t0 = time.perf_counter()
+    c0 = time.process_time()
     res = simulate(
         inputs["params"],
         inputs["controller"],
@@ -959,6 +984,7 @@ def run_averaged(
         initial=inputs["initial"],
     )
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     t = res.t
     theta = params.grid.omega * t + THETA0
     i_abc = inverse_park(np.column_stack([res.i_d, res.i_q, np.zeros_like(t)]), theta)
@@ -968,6 +994,7 @@ def run_averaged(
         i_abc=i_abc,
         v_dc=res.v_dc.copy(),
         wall_time=wall,
+        cpu_time=cpu,
         dq=np.column_stack([res.i_d, res.i_q, res.e_d]),
     )
 
@@ -1024,6 +1051,18 @@ class Window:
 FULL_WINDOW = Window(3, 6)
 #: quick validation (CI): 1 cycle settling, 3 measured
 QUICK_WINDOW = Window(1, 3)
+
+#: operating points of the full validation: (v_dc [V], R [ohm], modulator); the four points of
+#: issue 4 with SVPWM, and the lightest one again with sine PWM
+FULL_POINTS = (
+    (800.0, 200.0, "svpwm"),
+    (1000.0, 200.0, "svpwm"),
+    (800.0, 100.0, "svpwm"),
+    (1000.0, 100.0, "svpwm"),
+    (800.0, 200.0, "spwm"),
+)
+#: the quick validation's single point (the largest current)
+QUICK_POINTS = ((1000.0, 100.0, "svpwm"),)
 
 
 def _errors(ref: WaveformMetrics, other: WaveformMetrics, ripple: bool) -> dict[str, float]:
@@ -1104,6 +1143,7 @@ def compare_point(
         "errors": errors,
         "pass": passed,
         "timings": {name: r.wall_time for name, r in runs.items()},
+        "cpu_times": {name: r.cpu_time for name, r in runs.items()},
         "simulated_time": t_end,
         "ngspice_points": int(ng.t.size),
         "gate_edges": ng.n_edges,
@@ -1187,44 +1227,64 @@ def markdown_report(results: list[dict[str, Any]], settings: NgspiceSettings, qu
                 cells.append(_fmt_err(ek, e[model][ek], checked, ok[model].get(ek)))
             out.append("| " + " | ".join(cells) + " |")
         tm = res["timings"]
+        cp = res["cpu_times"]
         out += [
             "",
-            f"Wall time for {res['simulated_time']:.4g} s simulated: ngspice "
-            f"{tm['ngspice']:.3f} s ({res['ngspice_points']} time points, "
-            f"{res['gate_edges']} gate-edge rows), pwmrect switching {tm['switching']:.3f} s, "
-            f"averaged {tm['averaged']:.4f} s; ratio ngspice / switching = "
-            f"{tm['ngspice'] / max(tm['switching'], 1e-12):.1f}.",
+            f"Time for {res['simulated_time']:.4g} s simulated, wall (CPU): ngspice "
+            f"{tm['ngspice']:.2f} s ({cp['ngspice']:.2f} s; {res['ngspice_points']} time "
+            f"points, {res['gate_edges']} gate-edge rows), pwmrect switching "
+            f"{tm['switching']:.4f} s ({cp['switching']:.4f} s), averaged {tm['averaged']:.5f} s "
+            f"({cp['averaged']:.5f} s); ratio ngspice / switching = "
+            f"{tm['ngspice'] / max(tm['switching'], 1e-12):.0f} (wall), "
+            f"{cp['ngspice'] / max(cp['switching'], 1e-12):.0f} (CPU).",
             "",
         ]
     return "\n".join(out) + "\n"
 
 
 def _plot(results: list[dict[str, Any]], path: Path, frequency: float) -> None:
+    """Phase currents of the three simulators over the last grid cycle, and a zoom on the
+    switching ripple of phase a (three carrier periods around its positive peak)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     n = len(results)
-    fig, axes = plt.subplots(n, 1, figsize=(9, 2.8 * n), squeeze=False)
+    fig, axes = plt.subplots(
+        n, 2, figsize=(12, 2.8 * n), squeeze=False, gridspec_kw={"width_ratios": [2, 1]}
+    )
     styles = {
-        "ngspice": ("k", "-", 1.6),
-        "switching": ("C1", "--", 1.0),
-        "averaged": ("C0", ":", 1.2),
+        "ngspice": ("k", "-", 1.8),
+        "switching": ("C1", "--", 1.1),
+        "averaged": ("C0", ":", 1.3),
     }
-    for ax, res in zip(axes[:, 0], results, strict=True):
+    for row, res in zip(axes, results, strict=True):
+        t_ng = res["_plot"]["ngspice"][0]
+        t_ref = t_ng[0] if t_ng.size else 0.0
+        i_a_ng = res["_plot"]["ngspice"][1][:, 0]
+        t_pk = t_ng[int(np.argmax(i_a_ng))] if t_ng.size else 0.0
+        zoom = (t_pk - 1.5e-4, t_pk + 1.5e-4)
         for name, (t, i) in res["_plot"].items():
             color, ls, lw = styles[name]
-            t_ms = (t - t[0]) * 1e3 if t.size else t
+            t_ms = (t - t_ref) * 1e3
             for k in range(3):
-                ax.plot(t_ms, i[:, k], color=color, ls=ls, lw=lw, label=name if k == 0 else None)
-        ax.set_title(f"{res['op']['name']}: phase currents over the last grid cycle", fontsize=9)
-        ax.set_ylabel("A")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="upper right")
-    axes[-1, 0].set_xlabel(f"t - t_end + 1/f [ms] (f = {frequency:g} Hz)")
+                row[0].plot(
+                    t_ms, i[:, k], color=color, ls=ls, lw=lw, label=name if k == 0 else None
+                )
+            sel = (t >= zoom[0]) & (t <= zoom[1])
+            row[1].plot(t_ms[sel], i[sel, 0], color=color, ls=ls, lw=lw, label=name)
+        title = f"{res['op']['name']} {res['modulation']}"
+        row[0].set_title(f"{title}: phase currents, last grid cycle", fontsize=9)
+        row[1].set_title(f"{title}: i_a ripple at its peak", fontsize=9)
+        for ax in row:
+            ax.set_ylabel("A")
+            ax.grid(True, alpha=0.3)
+        row[0].legend(fontsize=8, loc="upper right")
+    for ax in axes[-1]:
+        ax.set_xlabel(f"t - t_end + 1/f [ms] (f = {frequency:g} Hz)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
@@ -1245,14 +1305,14 @@ def validate(
     quick: bool = False,
     params: PlantParams | None = None,
     settings: NgspiceSettings | None = None,
-    points: Sequence[tuple[float, float]] | None = None,
+    points: Sequence[tuple[float, float, str]] | None = None,
     echo: Callable[[str], None] = print,
 ) -> int:
     """``pwmrect validate``: compare the switching and averaged models with ngspice.
 
     Writes ``validation.md``, ``validation.json``, ``currents.png`` and one netlist per
-    operating point (``netlist_<point>.cir``) into ``out_dir``, atomically (nothing is written
-    when a run fails).
+    operating point (``netlist_<point>_<modulator>.cir``) into ``out_dir``, atomically (nothing
+    is written when a run fails).
 
     Parameters
     ----------
@@ -1263,8 +1323,9 @@ def validate(
     params : PlantParams, optional
         Default: the paper's plant.
     settings : NgspiceSettings, optional
-    points : sequence of (v_dc [V], R [ohm]), optional
-        Default: 800 and 1000 V at 200 and 100 ohm.
+    points : sequence of (v_dc [V], R [ohm], modulator), optional
+        Default :data:`FULL_POINTS` (800 and 1000 V at 200 and 100 ohm with SVPWM, 800 V at
+        200 ohm with sine PWM), or :data:`QUICK_POINTS` when ``quick``.
     echo : callable
         Progress and verdict output.
 
@@ -1277,21 +1338,20 @@ def validate(
     s = settings or NgspiceSettings()
     find_ngspice(s.executable)
     if points is None:
-        points = (
-            ((1000.0, 100.0),)
-            if quick
-            else ((800.0, 200.0), (1000.0, 200.0), (800.0, 100.0), (1000.0, 100.0))
-        )
+        points = QUICK_POINTS if quick else FULL_POINTS
     window = QUICK_WINDOW if quick else FULL_WINDOW
-    ops = operating_points(params, points)
-    _warm_up(params, ops[0], s)
+    ops = [(operating_point(params, v, R), mod) for v, R, mod in points]
+    _warm_up(params, ops[0][0], s)
     results = []
-    for op in ops:
-        echo(f"validate: {op.name} (m = {op.modulation_index:.5f}, delta = {op.angle_deg:g} deg)")
-        results.append(compare_point(params, op, window, settings=s))
+    for op, mod in ops:
+        echo(
+            f"validate: {op.name} {mod} (m = {op.modulation_index:.5f}, "
+            f"delta = {op.angle_deg:g} deg)"
+        )
+        results.append(compare_point(params, op, window, modulation=mod, settings=s))
     misses = [
-        f"{res['op']['name']} {model} {key}: error {100 * res['errors'][model][key]:+.4f} % "
-        f"(target {100 * TARGETS[key]:g} %)"
+        f"{res['op']['name']} {res['modulation']} {model} {key}: error "
+        f"{100 * res['errors'][model][key]:+.4f} % (target {100 * TARGETS[key]:g} %)"
         for res in results
         for model, checks in res["pass"].items()
         for key, ok in checks.items()
@@ -1321,13 +1381,14 @@ def validate(
         (stage / "validation.md").write_text(report)
         (stage / "validation.json").write_text(json.dumps(_jsonable(payload), indent=2) + "\n")
         for res in results:
-            (stage / f"netlist_{res['op']['name']}.cir").write_text(res["netlist"])
+            name = f"netlist_{res['op']['name']}_{res['modulation']}.cir"
+            (stage / name).write_text(res["netlist"])
         _plot(results, stage / "currents.png", params.grid.frequency)
     for res in results:
         e = res["errors"]["switching"]
         echo(
-            f"  {res['op']['name']}: switching v_dc {100 * e['v_dc']:+.4f} %, P "
-            f"{100 * e['p']:+.4f} %, Q/S {100 * e['q_over_s']:+.4f} %, THD_sw "
+            f"  {res['op']['name']} {res['modulation']}: switching v_dc "
+            f"{100 * e['v_dc']:+.4f} %, P {100 * e['p']:+.4f} %, Q/S {100 * e['q_over_s']:+.4f} %, THD_sw "
             f"{100 * e['thd_sw']:+.2f} %; ngspice {res['timings']['ngspice']:.2f} s, switching "
             f"{res['timings']['switching']:.3f} s"
         )
@@ -1359,12 +1420,14 @@ def _jsonable(obj: Any) -> Any:
 
 __all__ = [
     "CHECKED",
+    "FULL_POINTS",
     "FULL_WINDOW",
     "INSTALL_HINT",
     "NgspiceRun",
     "NgspiceSettings",
     "OperatingPoint",
     "PwmrectRun",
+    "QUICK_POINTS",
     "QUICK_WINDOW",
     "TARGETS",
     "WaveformMetrics",
