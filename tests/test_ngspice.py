@@ -222,12 +222,8 @@ def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
     lines: list[str] = []
     code = ng.validate(out, quick=True, echo=lines.append)
     assert code == 0, "\n".join(lines)
-    for name in (
-        "validation.md",
-        "validation.json",
-        "currents.png",
-        "netlist_1000V-100ohm_svpwm.cir",
-    ):
+    netlist = "netlist_1000V-100ohm_svpwm.cir"
+    for name in ("validation.md", "validation.json", "currents.png", netlist):
         assert (out / name).is_file(), name
     payload = json.loads((out / "validation.json").read_text())
     assert payload["all_targets_met"] is True and payload["misses"] == []

@@ -1388,8 +1388,9 @@ def validate(
         e = res["errors"]["switching"]
         echo(
             f"  {res['op']['name']} {res['modulation']}: switching v_dc "
-            f"{100 * e['v_dc']:+.4f} %, P {100 * e['p']:+.4f} %, Q/S {100 * e['q_over_s']:+.4f} %, THD_sw "
-            f"{100 * e['thd_sw']:+.2f} %; ngspice {res['timings']['ngspice']:.2f} s, switching "
+            f"{100 * e['v_dc']:+.4f} %, P {100 * e['p']:+.4f} %, Q/S "
+            f"{100 * e['q_over_s']:+.4f} %, THD_sw {100 * e['thd_sw']:+.2f} %; "
+            f"ngspice {res['timings']['ngspice']:.2f} s, switching "
             f"{res['timings']['switching']:.3f} s"
         )
     if misses:
