@@ -117,7 +117,7 @@ SWITCHING_RUNS: tuple[RunSpec, ...] = tuple(
         spec.id.replace("practical", "switching"),
         spec.preset,
         "switching",
-        spec.title.replace("Practical mode", "Switching plant"),
+        spec.title.replace("Practical mode", "Practical mode, switching plant"),
         adaptive=spec.adaptive,
         switching={"carrier_frequency": 10e3, "record": list(SWITCHING_WINDOW)},
         pair=spec.id,
@@ -216,7 +216,7 @@ def _figures(outcome: Outcome, run_dir: Path, pair: Outcome | None = None) -> li
         if pair is not None and pair.result is not None:
             runs.append(("averaged", pair.result))
         runs.append(("switching", res))
-        fig = pp.overlay_figure(runs, f"{title}: averaged and switching plant", spec.zooms)
+        fig = pp.overlay_figure(runs, f"{title} (averaged plant overlaid)", spec.zooms)
         return [pp.save(fig, run_dir / "overlay.png")]
     files = [
         pp.save(pp.voltage_figure(res, title, spec.zooms), run_dir / "voltage.png"),
@@ -562,10 +562,11 @@ def reproduce(out_dir: Path) -> int:
 
     Returns 0 (the exit status): diverged or skipped runs are results, reported as such.
     """
-    from .io import atomic_output
+    from .io import atomic_output, check_output_dir
 
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
+    check_output_dir(out_dir)  # refuse a bad --out before spending the run time
     outcomes = [run_spec(spec) for spec in (*RUNS, *SWITCHING_RUNS)]
     with atomic_output(out_dir) as stage:
         claims = _write_all(outcomes, stage, out_dir, t_start)

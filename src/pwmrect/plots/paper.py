@@ -45,6 +45,11 @@ def _figure(size: tuple[float, float] = (9.0, 4.8)) -> Figure:
     return fig
 
 
+def _layout(fig: Figure) -> None:
+    """Fixed margins (``tight_layout`` with insets costs ~0.1 s per figure)."""
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.1, hspace=0.28)
+
+
 def _inset(
     ax: Axes,
     bounds: tuple[float, float, float, float],
@@ -99,7 +104,7 @@ def voltage_figure(
         bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
         series = [(result.v_dc_ref, "C0", "ref"), (result.v_dc, "C1", "v")]
         _inset(ax, bounds, t, series, (t0, t1), label)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -140,7 +145,7 @@ def overlay_figure(
             for i, (name, res) in enumerate(runs)
         ]
         _inset(ax, bounds, t, series, (t0, t1), label)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -162,7 +167,7 @@ def reactive_figure(result: Result, title: str, zoom: tuple[float, float] | None
     if zoom is not None:
         series = [(result.q_ref / 1e3, "C0", "ref"), (result.q / 1e3, "C1", "q")]
         _inset(ax, (0.08, 0.35, 0.35, 0.45), t, series, zoom, "Q* step")
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -189,7 +194,7 @@ def resistance_figure(
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
@@ -212,7 +217,7 @@ def actuation_figure(result: Result, title: str, current_limit: float) -> Figure
     ax2.set_xlabel("t [s]")
     ax2.grid(True, which="both", alpha=0.3)
     ax2.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
+    _layout(fig)
     return fig
 
 
