@@ -333,3 +333,29 @@ def test_claims_on_paper_mode_alone(paper_bsc_run) -> None:  # type: ignore[no-u
         assert c.verdict in ("reproduced", "not reproduced") or c.verdict.startswith("artifact of")
     text = claims_markdown(claims)
     assert "| claim |" in text and "bsc_step_settling" in text
+
+
+# ----------------------------------------------------------------------------- reproduce
+def test_reproduce_writes_report_for_ok_and_diverged_runs(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """End to end on two paper-mode runs (one diverges), without the practical ones."""
+    import json
+
+    from pwmrect import reproduce as rp
+
+    keep = {"paper-bsc", "paper-adaptive-derived"}
+    monkeypatch.setattr(rp, "RUNS", tuple(s for s in rp.RUNS if s.id in keep))
+    monkeypatch.setattr(rp, "SWITCHING_RUNS", ())
+    out = tmp_path / "results"
+    assert rp.reproduce(out) == 0
+    for name in ("report.md", "claims.md", "claims.json", "summary.json"):
+        assert (out / name).is_file()
+    assert (out / "paper-bsc" / "voltage.png").is_file()
+    metrics = json.loads((out / "paper-bsc" / "metrics.json").read_text())
+    assert metrics["status"] == "ok"
+    assert metrics["analysis"]["transients"]["ref_step"]["peak_duty"] > 100.0
+    derived = json.loads((out / "paper-adaptive-derived" / "metrics.json").read_text())
+    assert derived["status"].startswith("diverged at t = ")
+    claims = json.loads((out / "claims.json").read_text())
+    assert {c["id"] for c in claims} >= {"bsc_step_settling", "r_est_follows_r"}
+    report = (out / "report.md").read_text()
+    assert "paper-bsc/voltage.png" in report and "## The paper's claims" in report

@@ -309,9 +309,9 @@ def _report(
         "",
         "## Runs",
         "",
-        "| run | mode | status | peak abs(D) | peak abs(i) [A] | saturated samples "
-        "| final v_dc [V] | final R_est [ohm] | wall [s] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| run | mode | status | peak abs(D) | peak abs(D), V_o >= 10 V | peak abs(i) [A] "
+        "| saturated samples | final v_dc [V] | final R_est [ohm] | wall [s] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for o in outcomes:
         a = o.analysis or {}
@@ -320,7 +320,8 @@ def _report(
             r_est = _num(float(o.result.internals["r_est"][-1]))
         lines.append(
             f"| {o.spec.id} | {o.spec.mode} | {o.status} | {_num(a.get('peak_duty'), 3)} | "
-            f"{_num(a.get('peak_current'), 3)} | {a.get('saturated_samples', 'n/a')} | "
+            f"{_num(a.get('peak_duty_vo_above_10v'), 3)} | {_num(a.get('peak_current'), 3)} | "
+            f"{a.get('saturated_samples', 'n/a')} | "
             f"{_num(a.get('final_v_dc'), 6)} | {r_est} | {o.wall:.2f} |"
         )
     lines += [
