@@ -25,6 +25,7 @@ from pwmrect import (
 )
 from pwmrect.bounds import startup_time_bound, transition_time_bound
 from pwmrect.control.practical import (
+    EstimatorDesign,
     LoadIdentifyingController,
     PracticalAdaptiveController,
     PracticalBacksteppingController,
@@ -239,3 +240,36 @@ def test_trajectory_respects_its_bounds_and_reaches_target():
     assert abs(x[-1] - 6.4e5) < 1.0
     # the velocity is the exact derivative of the generated position (quadratic per sample)
     assert np.allclose(np.diff(x), xd[:-1] * 1e-4 + 0.5 * a[:-1] * 1e-8, rtol=0, atol=1e-6)
+
+
+def _tuning_function_lyapunov(ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """V = z1^2/2 + z2^2/(2 c^2) + theta_tilde^2/(2 gamma) along the load-identifying design after
+    a load step 200 -> 100 ohm at a constant 1000 V reference (docs/adaptive-design.md eq. (5))."""
+    ctrl = LoadIdentifyingController(PLANT)
+    env = Environment(load_resistance=StepProfile(200.0, ((0.4, 100.0),), "load.resistance"))
+    refs = References(v_dc=StepProfile.constant(1000.0))
+    res = simulate(PLANT, ctrl, refs, SimOptions(t_end=0.6, ts=ts), env)
+    e_d, r = PLANT.grid.e_d, PLANT.filter.resistance
+    p_net = 1.5 * (e_d * res.i_d - r * (res.i_d**2 + res.i_q**2))
+    z1 = res.internals["z1"]
+    z2 = p_net - res.internals["p_virtual"]
+    theta_tilde = 1.0 / res.r_load - 1.0 / res.internals["r_est"]
+    c, gamma = ctrl.gains.coupling, ctrl.estimator.gamma
+    v = 0.5 * z1**2 + 0.5 * z2**2 / c**2 + 0.5 * theta_tilde**2 / gamma
+    w = res.t >= 0.4
+    assert res.internals["limit_flag"][w].max() == 0.0  # no limit: the proof applies
+    return res.t[w], v[w]
+
+
+def test_tuning_functions_lyapunov_function_decreases():
+    """dV/dt = -k_v z1^2 - (k_s/c^2) z2^2 <= 0 in continuous time: sampled at Ts, the excess of V
+    over its value at the load step is a sampled-data effect that shrinks with Ts; V decays to 0."""
+    excess = []
+    for ts in (1e-4, 2e-5):
+        t, v = _tuning_function_lyapunov(ts)
+        gamma = EstimatorDesign().gamma
+        assert v[0] == pytest.approx(0.5 * (1 / 100 - 1 / 200) ** 2 / gamma, rel=1e-6)
+        assert v[-1] < 1e-6 * v[0]
+        excess.append(v.max() / v[0] - 1.0)
+    assert excess[0] < 0.01
+    assert excess[1] < excess[0] / 3.0
