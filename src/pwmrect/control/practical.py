@@ -134,8 +134,9 @@ SQRT3 = math.sqrt(3.0)
     P_GAMMA,
     P_WFF,
     P_KQI,
-) = range(29)
-N_P = 29
+    P_QFRAC,
+) = range(30)
+N_P = 30
 
 # ---------------------------------------------------------------- state vector layout
 (
@@ -237,7 +238,7 @@ def practical_core(
 
     # raw targets held over the coming interval
     x_target = ref[R_V_DC] * ref[R_V_DC]
-    iq_cap = 0.95 * i_max
+    iq_cap = p[P_QFRAC] * i_max
     iq_target = _clamp(-ref[R_Q] / (1.5 * e_d), -iq_cap, iq_cap)
     v_boost = SQRT3 * e_d
     v_assist = p[P_VA] * v_boost
@@ -596,6 +597,9 @@ class LimitDesign(_Positive):
     virtual_current_fraction : float
         The virtual control (desired net power) is clamped at the power of this fraction of the
         current limit [-].
+    reactive_current_fraction : float
+        The reactive-current reference is clipped to this fraction of the current limit [-]
+        (a Q* beyond it is not followed; the rest is left for the active current).
     duty_limit : float
         Radius of the duty vector the controller may command [-], at most 1/sqrt(3) (SVPWM linear
         range); the default sits a hair inside so that the modulator never clips.
@@ -603,8 +607,12 @@ class LimitDesign(_Positive):
 
     current_limit: float = 32.0
     virtual_current_fraction: float = 0.97
+    reactive_current_fraction: float = 0.95
     duty_limit: float = (1.0 - 1e-9) / SQRT3
-    _fractions: ClassVar[tuple[str, ...]] = ("virtual_current_fraction",)
+    _fractions: ClassVar[tuple[str, ...]] = (
+        "virtual_current_fraction",
+        "reactive_current_fraction",
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -713,6 +721,7 @@ class _PracticalBase(Controller):
         p[P_GAMMA] = est.gamma
         p[P_WFF] = tr.feedforward_bandwidth
         p[P_KQI] = g.k_qi
+        p[P_QFRAC] = lim.reactive_current_fraction
         return p
 
     def initial_state(self) -> FloatArray:
@@ -735,6 +744,7 @@ class _PracticalBase(Controller):
             "limits": asdict(self.limits),
             "estimator": asdict(self.estimator),
             "load_resistance": self.load_resistance,
+            "limit_events": self.limit_events,
         }
 
 
