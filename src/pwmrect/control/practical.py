@@ -826,6 +826,11 @@ class PracticalAdaptiveController(_PracticalBase):
     def _theta0(self) -> float:
         return 1.0 / self.estimator.r_initial
 
+    def describe(self) -> dict[str, Any]:
+        info = super().describe()
+        info.pop("load_resistance")  # not used: the load is estimated
+        return info
+
     @property
     def r_est(self) -> float:
         """Current load estimate [ohm] (after the last step)."""
