@@ -258,6 +258,10 @@ def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
     out["peak_current"] = float(np.max(result.current_magnitude))
     out["t_peak_current"] = float(result.t[int(np.argmax(result.current_magnitude))])
     out["saturated_samples"] = result.saturated_count
+    steps = [t for t, cause in ev if cause == "vdc_ref"]
+    if steps and steps[0] - 0.05 >= 0.0 and steps[0] <= t_last:
+        pre = result.window(steps[0] - 0.05, steps[0] - result.ts)
+        out["p_before_ref_step"] = float(np.mean(result.p[pre]))
     tail = result.window(float(result.t[-1]) - STEADY_WINDOW, float(result.t[-1]))
     out["steady_v_error"] = float(np.mean(result.v_dc_ref[tail] - result.v_dc[tail]))
     q_ref_end = float(result.q_ref[-1])
@@ -390,6 +394,8 @@ def _actuation(analysis: dict[str, Any] | None, transient: str | None, plant_cur
         return "n/a"
     feasible = d <= DUTY_LIMIT and i <= plant_current
     flag = "within limits" if feasible else "BEYOND limits"
+    if transient is None:
+        flag += " (whole run)"
     return (
         f"|D| {d:.3g} (limit {DUTY_LIMIT:.3f}), |i| {i:.4g} A (rating {plant_current:g} A): {flag}"
     )
@@ -568,6 +574,32 @@ def build_claims(
         f"paper mode overshoots by {_fmt(mp, 'V')}: the closed loop of eq:up on the paper model "
         "is the Euler discretisation of a well damped second-order error system "
         "(eigenvalues -500 +- 1j), which does not overshoot",
+    )
+    # --- operating point
+    mp = _get(pb, "p_before_ref_step")
+    mx = _get(xb, "p_before_ref_step")
+    add(
+        "operating_power",
+        "A 5kW system (Table I: active power P = 5 kW)",
+        "mean physical grid power 1.5 (e_d i_d + e_q i_q) over the 50 ms before the v_dc* "
+        "step (1000 V, 200 ohm)",
+        "~5 kW",
+        "W",
+        "paper-bsc",
+        "practical-bsc",
+        mp,
+        mx,
+        lambda x: None if x is None else abs(x - 5000.0) <= 0.02 * 5000.0,
+        None,
+        "steady state",
+        "the steady-state power does not match",
+    )
+    claims[-1].where = "Table I and abstract"
+    claims[-1].reason = (
+        "1000 V on 200 ohm is 5000 W; the paper's P (eq:Power_active, no factor 1.5) is "
+        f"2/3 of it, so Table I's 5 kW is the physical power; paper mode draws {_fmt(mp, 'W')} "
+        "(its DC row has no r losses), practical mode "
+        f"{_fmt(mx, 'W')} (5000 W + the r losses)"
     )
     # --- BSC reference step
     mp = _get(pb, "transients", "ref_step", "settling_2pct")

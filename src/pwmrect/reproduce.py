@@ -294,6 +294,7 @@ def _report(
     claims_md: str,
     out_dir: Path,
     wall: float,
+    claims: Sequence[Any] = (),
 ) -> str:
     lines = [
         "# pwmrect reproduce: Alawode & El Ferik, adaptive backstepping DPC",
@@ -307,6 +308,7 @@ def _report(
         "plant, RK4, SVPWM linear limit, rating 10 kW / 32 A, start from the 539 V diode "
         "precharge. P and Q are physical (1.5 factor, amplitude-invariant Park).",
         "",
+        *_summary_lines(outcomes, claims),
         "## Runs",
         "",
         "| run | mode | status | peak abs(D) | peak abs(D), V_o >= 10 V | peak abs(i) [A] "
@@ -376,6 +378,64 @@ def _report(
             lines.append("")
     lines += ["", claims_md.replace("# The paper's claims, measured", "## The paper's claims")]
     return "\n".join(lines) + "\n"
+
+
+def _summary_lines(outcomes: Sequence[Outcome], claims: Sequence[Any]) -> list[str]:
+    """A few sentences computed from the measurements (nothing here is hand-written data)."""
+    lines = ["## Summary", ""]
+    if claims:
+        counts: dict[str, int] = {}
+        for c in claims:
+            key = "artifact" if c.verdict.startswith("artifact of") else c.verdict
+            counts[key] = counts.get(key, 0) + 1
+        lines.append(
+            f"- The paper's {len(claims)} quantitative claims: "
+            + ", ".join(f"{n} {k}" for k, n in sorted(counts.items()))
+            + " (table at the end)."
+        )
+    by_id = {o.spec.id: o for o in outcomes}
+    pb = by_id.get("paper-bsc")
+    if pb is not None and pb.analysis is not None:
+        tr = pb.analysis["transients"].get("ref_step")
+        if tr is not None:
+            lines.append(
+                f"- Paper mode, BSC: 1000 -> 800 V settles to 2 % in {_ms(tr['settling_2pct'])} "
+                f"ms (+-1 V: {_ms(tr['settling_1v'])} ms) with a peak duty of "
+                f"{_num(tr['peak_duty'], 3)} and a peak current of {_num(tr['peak_current'], 3)} "
+                f"A; the physical lower bound at the 32 A limit is {_ms(tr['bound'])} ms."
+            )
+    for law in ("code", "derived"):
+        o = by_id.get(f"paper-adaptive-{law}")
+        if o is None:
+            continue
+        if o.analysis is not None and "r_est" in o.analysis:
+            r = o.analysis["r_est"]
+            lines.append(
+                f"- Paper mode, adaptive law '{law}': {o.status}; R_est "
+                f"{_num(r['r_est_before'])} ohm before the load step (true "
+                f"{_num(r['r_before'])}), {_num(r['r_est_end'])} ohm at the end (true "
+                f"{_num(r['r_true'])})."
+            )
+        else:
+            lines.append(f"- Paper mode, adaptive law '{law}': {o.status}.")
+    targets = _targets(outcomes)
+    if targets:
+        failed = [t for t in targets if t.passed is False]
+        unknown = [t for t in targets if t.passed is None]
+        runs = sorted({t.run for t in targets})
+        text = (
+            f"- Practical-mode targets of issues 3 and 4 over {len(runs)} runs: "
+            f"{len(targets) - len(failed) - len(unknown)} of {len(targets)} met"
+        )
+        if failed:
+            text += "; NOT met: " + "; ".join(f"{t.run}: {t.name}" for t in failed)
+        if unknown:
+            text += f"; {len(unknown)} not measurable"
+        lines.append(text + ".")
+    skipped = [o.spec.id for o in outcomes if o.status.startswith("skipped")]
+    if skipped:
+        lines.append(f"- Skipped (controller not available yet): {', '.join(skipped)}.")
+    return [*lines, ""]
 
 
 def _targets(outcomes: Sequence[Outcome]) -> list[Any]:
@@ -553,7 +613,7 @@ def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: flo
         },
     )
     wall = time.perf_counter() - t_start
-    report = _report(outcomes, figs, r_figs, cmd, out_dir, wall)
+    report = _report(outcomes, figs, r_figs, cmd, out_dir, wall, claims)
     (stage / "report.md").write_text(report, encoding="utf-8")
     return claims
 
