@@ -24,23 +24,29 @@ flat output of the boost stage), for which, exactly,
 
 (relative degree two from ``v_d``, no zero dynamics; the regressor of ``theta`` is ``x`` itself).
 Step 1 (eq:ev, eq:alpha with ``x_p`` replaced by ``W``): ``z1 = W - W*``,
-``alpha = dW*/dt - k_v z1 - k_i eta + theta_hat x`` (desired net power [W]; ``eta = int z1`` is an
-optional integral state). Step 2 (eq:es, eq:up): ``z2 = P_net - alpha`` [W]; ``v_d`` is solved
-from ``dz2/dt = -k_s z2 - c^2 z1`` using the model derivatives of ``i_d, i_q, x`` and the analytic
-derivatives of the reference (never a difference of samples). Lyapunov function
-``V2 = z1^2/2 + k_i eta^2/2 + z2^2/(2 c^2)``; ``c`` [1/s] is the unit weight the paper leaves
-implicit (it writes ``e_v`` [V^2] and ``e_s`` [V^2/s] in one sum). The reference
-``W* = (C/2) x* + 0.75 L s*`` uses the power-limited trajectory ``x*`` for ``v_dc*^2``
-(:mod:`pwmrect.control.references`) and ``s* = i_dbar^2 + i_q*^2`` (a critically damped filter of
-the measured ``i_d`` and the prefiltered reactive-current reference), so that ``z1 = 0`` means
-``v_dc = v_dc*`` exactly in steady state.
+``alpha = dW*/dt - k_v z1 + theta_hat x + d_hat`` (desired net power [W]; ``d_hat = -k_i eta``,
+``eta = int z1``, is an optional integral action, a lumped estimate of the constant power the
+model misses, used consistently in ``alpha`` and its derivative). Step 2 (eq:es, eq:up):
+``z2 = P_net - alpha`` [W]; ``v_d`` is solved from ``dz2/dt = -k_s z2 - c^2 z1`` using the model
+derivatives of ``i_d, i_q, x`` and the analytic derivatives of the reference (never a difference
+of samples). With the load known, ``V2 = z1^2/2 + z2^2/(2 c^2)`` has
+``dV2/dt = -k_v z1^2 - (k_s/c^2) z2^2`` (the paper's eq:v2dot on the correct plant); ``c`` [1/s]
+is the unit weight the paper leaves implicit (it adds ``e_v`` [V^2] and ``e_s`` [V^2/s]). The
+reference ``W* = (C/2) x* + 0.75 L s*`` uses the power-limited trajectory ``x*`` for ``v_dc*^2``
+(:mod:`pwmrect.control.references`) and ``s* = f^2 + m + i_q*^2``: ``f`` a fast critically damped
+filter of the d current the trajectory PLANS (a reference path), ``m`` a slow one of the measured
+remainder ``i_d^2 - f^2`` (kept far below the boost RHP zero), ``i_q*`` the prefiltered reactive
+current reference; in steady state ``s* = |i|^2``, so ``z1 = 0`` means ``v_dc = v_dc*`` exactly.
+Proofs and measured results: docs/adaptive-design.md.
 
 Reactive loop (departs from eq:uq)
 ----------------------------------
 ``Q = -1.5 e_d i_q``: the loop is written on ``i_q`` with the physical ``-r/L`` (the paper prints
 ``+r_s/L_s``): ``v_q = e_q - r i_q - w L i_d - L (di_q*/dt - k_q (i_q - i_q*))``. The extra
-``u_q`` on the right of eq:uq and the robust term ``rho_q sgn(e_q)`` are dropped; ``i_q*`` comes
-from a critically damped prefilter of ``-Q*/(1.5 e_d)`` (analytic first and second derivatives).
+``u_q`` on the right of eq:uq is dropped and the robust term ``rho_q sgn(e_q)`` is replaced by an
+integral ``- L k_qi int (i_q - i_q*)`` (robustness to L, r and converter-voltage errors); ``i_q*``
+comes from a critically damped prefilter of ``-Q*/(1.5 e_d)`` (analytic first and second
+derivatives).
 
 Limits (the paper has none)
 ---------------------------
