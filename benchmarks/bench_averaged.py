@@ -48,7 +48,7 @@ def _scenario(integrator: str) -> tuple[Any, ...]:
 def child() -> None:
     """Runs in a fresh interpreter: import, first call (compile or cache load), second call."""
     t0 = time.perf_counter()
-    from pwmrect._jit import cache_dir
+    from pwmrect import _jit
     from pwmrect.sim.simulate import simulate
 
     t_import = time.perf_counter() - t0
@@ -68,7 +68,9 @@ def child() -> None:
         "first_call_s": t_first,
         "first_euler_call_s": t_euler_first,
         "second_call_s": t_second,
-        "cache_dir": str(cache_dir()),
+        # the directory the kernels were compiled into / loaded from (keyed at import time)
+        "cache_dir": str(_jit._CACHE_DIR),
+        "cache_dir_now": str(_jit.cache_dir()),
     }
     print(json.dumps(out))
 
@@ -147,7 +149,7 @@ def main() -> None:
     )
     print(f"  first call, cached kernels (load)   {warm['first_call_s'] * 1e3:8.1f} ms")
     print(f"  second call (compiled, in memory)   {warm['second_call_s'] * 1e3:8.1f} ms")
-    if cold["cache_dir"] != warm["cache_dir"]:
+    if len({cold["cache_dir"], cold["cache_dir_now"], warm["cache_dir"]}) > 1:
         print(
             "  WARNING: the package source changed between the two interpreters (the cache key,\n"
             "  a hash of the source, differs): the 'cached' call compiled again. Re-run."
