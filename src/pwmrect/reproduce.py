@@ -75,7 +75,7 @@ class RunSpec:
 
 
 RUNS: tuple[RunSpec, ...] = (
-    RunSpec("paper-bsc", "paper-bsc", "paper", "Paper mode: BSC (Fig. 2)"),
+    RunSpec("paper-bsc", "paper-bsc", "paper", "Paper mode: BSC (Figs. 2, 3)"),
     RunSpec(
         "paper-adaptive-code",
         "paper-adaptive",
@@ -218,8 +218,9 @@ def _figures(outcome: Outcome, run_dir: Path, pair: Outcome | None = None) -> li
         runs.append(("switching", res))
         fig = pp.overlay_figure(runs, f"{title} (averaged plant overlaid)", spec.zooms)
         return [pp.save(fig, run_dir / "overlay.png")]
+    zooms = spec.zooms if res.t[-1] >= max(z[2] for z in spec.zooms) else ()
     files = [
-        pp.save(pp.voltage_figure(res, title, spec.zooms), run_dir / "voltage.png"),
+        pp.save(pp.voltage_figure(res, title, zooms), run_dir / "voltage.png"),
     ]
     q_zoom = (1.7495, 1.76) if spec.mode == "paper" else (1.745, 1.77)
     if res.t[-1] > q_zoom[0]:
@@ -246,7 +247,9 @@ def _resistance_figures(outcomes: Sequence[Outcome], fig_dir: Path) -> dict[str,
         ]
         if runs:
             path = fig_dir / f"r_est_{mode}.png"
-            out[mode] = pp.save(pp.resistance_figure(runs, title), path)
+            r_max = max(float(np.max(res.r_load)) for _, res in runs)
+            ylim = (-4.0 * r_max, 4.0 * r_max) if mode == "paper" else (0.0, 1.3 * r_max)
+            out[mode] = pp.save(pp.resistance_figure(runs, title, ylim), path)
     return out
 
 

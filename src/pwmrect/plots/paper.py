@@ -47,7 +47,10 @@ def _figure(size: tuple[float, float] = (9.0, 4.8)) -> Figure:
 
 def _layout(fig: Figure) -> None:
     """Fixed margins (``tight_layout`` with insets costs ~0.1 s per figure)."""
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.1, hspace=0.28)
+    height = float(fig.get_size_inches()[1])
+    fig.subplots_adjust(
+        left=0.08, right=0.98, top=1.0 - 0.32 / height, bottom=0.55 / height, hspace=0.28
+    )
 
 
 def _inset(
@@ -88,8 +91,9 @@ def voltage_figure(
     fig = _figure()
     ax = fig.add_subplot(1, 1, 1)
     t = result.t
+    marker = "o" if t.size < 200 else None  # a short (diverged) trace: show its samples
     ax.plot(t, result.v_dc_ref, "C0", lw=1.2, label="$V_o^*$")
-    ax.plot(t, result.v_dc, "C1", lw=1.0, label="$V_o$")
+    ax.plot(t, result.v_dc, "C1", lw=1.0, marker=marker, ms=3, label="$V_o$")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("DC voltage [V]")
     ax.set_title(title, fontsize=10)
