@@ -53,10 +53,14 @@ class StepProfile:
             last = t
 
     @classmethod
-    def from_pairs(cls, pairs: list[list[float]] | list[tuple[float, float]], name: str) -> StepProfile:
+    def from_pairs(
+        cls, pairs: list[list[float]] | list[tuple[float, float]], name: str
+    ) -> StepProfile:
         """From ``[[t0, v0], [t1, v1], ...]`` as written in a scenario; ``t0`` must be 0."""
         if not pairs:
-            raise ParameterError(name, "needs at least one [time, value] pair, e.g. [[0.0, 1000.0]]")
+            raise ParameterError(
+                name, "needs at least one [time, value] pair, e.g. [[0.0, 1000.0]]"
+            )
         rows = []
         for i, pair in enumerate(pairs):
             if not isinstance(pair, list | tuple) or len(pair) != 2:
@@ -67,7 +71,9 @@ class StepProfile:
                     raise ParameterError(f"{name}[{i}]", f"expected numbers, got {pair!r}")
             rows.append((float(t), float(v)))
         if rows[0][0] != 0.0:
-            raise ParameterError(f"{name}[0]", f"the first pair must be at time 0.0, got {rows[0][0]}")
+            raise ParameterError(
+                f"{name}[0]", f"the first pair must be at time 0.0, got {rows[0][0]}"
+            )
         return cls(initial=rows[0][1], steps=tuple(rows[1:]), name=name)
 
     @classmethod
@@ -209,8 +215,14 @@ class SimOptions:
         if self.t_end / self.ts > 5e7:
             raise ParameterError("sim.t_end", "more than 5e7 samples: shorten t_end or raise ts")
         if self.integrator not in ("euler", "rk4"):
-            raise ParameterError("sim.integrator", f"must be 'euler' or 'rk4', got {self.integrator!r}")
-        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ParameterError(
+                "sim.integrator", f"must be 'euler' or 'rk4', got {self.integrator!r}"
+            )
+        if (
+            isinstance(self.substeps, bool)
+            or not isinstance(self.substeps, int)
+            or self.substeps < 1
+        ):
             raise ParameterError("sim.substeps", f"must be an integer >= 1, got {self.substeps!r}")
         if self.model not in ("averaged", "paper", "switching"):
             raise ParameterError(
