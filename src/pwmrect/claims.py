@@ -18,8 +18,9 @@ Definitions (used by every measurement below)
   2 % of the Q* step (100 var for the 5 kvar step).
 * **Overshoot** [V, or % of the step for Q]: largest excursion beyond the target in the
   direction of the step (above 1000 V at start-up, BELOW 800 V for 1000 -> 800 V).
-* **Undershoot** [V]: for the start-up, the largest dip below the target after the signal first
-  reached it; for a step, the largest excursion against the direction of the step.
+* **Undershoot** [V]: for the start-up, the largest fall of v_dc back below a level it had
+  already reached, after it first entered the 2 % band (0 for a monotone rise); for a step, the
+  largest excursion against the direction of the step.
 * **Peak duty** ``max |D_dq|`` (commanded) and **peak current** ``max |i_dq|`` (phase peak,
   amplitude-invariant) over the window.
 * **"~X"** in a claim is matched by a measured value within a factor of 2 of X; **"< X"** by a
@@ -109,8 +110,14 @@ def voltage_transient(result: Result, name: str, t0: float, t1: float) -> Transi
     sign = 1.0 if step >= 0.0 else -1.0
     over = max(float(np.max(sign * (v - target))), 0.0)
     if name == "start":
-        reached = np.flatnonzero(sign * (v - target) >= 0.0)
-        under = max(float(np.max(target - v[reached[0] :])), 0.0) if reached.size else math.nan
+        # largest fall back below a level already reached ("drawdown"), after the first entry
+        # into the 2 % band: 0 for a monotone rise
+        entered = np.flatnonzero(np.abs(v - target) <= V_BAND_REL * abs(target))
+        if entered.size:
+            tail = v[entered[0] :]
+            under = max(float(np.max(np.maximum.accumulate(tail) - tail)), 0.0)
+        else:
+            under = math.nan
     else:
         under = max(float(np.max(sign * (initial - v))), 0.0)
     return Transient(
@@ -622,6 +629,14 @@ def build_claims(
         f"at least {_fmt(energy_bound(plant, 1000.0, 800.0, 200.0), 's')} at {i_lim:g} A",
         f"paper mode takes {_fmt(mp, 's')}",
     )
+    pf = analyses.get("paper-bsc-h1e-5")
+    fine = _get(pf, "transients", "ref_step", "settling_2pct")
+    if fine is not None:
+        claims[-1].reason += (
+            f"; with h = 1e-5 s the same step settles in {_fmt(fine, 's')} "
+            f"(peak duty {_fmt(_get(pf, 'transients', 'ref_step', 'peak_duty'), '')}): the "
+            "paper-mode step time is set by the integration step, not by the rectifier"
+        )
     mp = _get(pb, "transients", "ref_step", "overshoot")
     mx = _get(xb, "transients", "ref_step", "overshoot")
     add(
@@ -700,8 +715,8 @@ def build_claims(
     add(
         "adaptive_start_undershoot",
         "Adaptive-BSC start: no undershoot",
-        "largest excursion of v_dc beyond 1000 V or back below it after first reaching it "
-        "(we read 'no undershoot' as neither)",
+        "largest of the overshoot above 1000 V and the fall back below a level already "
+        "reached after entering the 2 % band (we read 'no undershoot' as neither)",
         "0 (< 1 V)",
         "V",
         "paper-adaptive-code",

@@ -67,6 +67,8 @@ class RunSpec:
     switching: dict[str, Any] | None = None
     #: id of the averaged run this switching run is overlaid on
     pair: str | None = None
+    #: overrides of the scenario's ``[sim]`` options (e.g. a finer step)
+    options: dict[str, Any] = field(default_factory=dict)
 
     @property
     def zooms(self) -> tuple[tuple[str, float, float], ...]:
@@ -91,6 +93,13 @@ RUNS: tuple[RunSpec, ...] = (
         "Paper mode: adaptive BSC, law eq:adaprule as derived",
         {"adaptive_law": "derived"},
         adaptive=True,
+    ),
+    RunSpec(
+        "paper-bsc-h1e-5",
+        "paper-bsc",
+        "paper",
+        "Paper mode: BSC with h = Ts = 1e-5 s (sensitivity to the step size)",
+        options={"ts": 1e-5},
     ),
     RunSpec("practical-bsc", "practical-bsc", "practical", "Practical mode: BSC"),
     RunSpec(
@@ -150,6 +159,8 @@ def _scenario(spec: RunSpec) -> Any:
             options=replace(sc.options, model="switching"),
             switching_table=dict(spec.switching),
         )
+    if spec.options:
+        sc = replace(sc, options=replace(sc.options, **spec.options))
     if spec.controller:
         table = dict(sc.controller_table)
         table.update(spec.controller)
@@ -338,8 +349,9 @@ def _report(
         "",
         "Settling = last exit from the band; 2 % of the target voltage, and +-1 V (Q: 2 % of "
         "the step, in the 2 % column). Overshoot: beyond the target in the direction of the "
-        "step (Q: % of the step); undershoot: start-up, dip below the target after first "
-        "reaching it; step, excursion against its direction; load step, the dip. Bound: "
+        "step (Q: % of the step); undershoot: start-up, fall back below a level already "
+        "reached after entering the 2 % band; step, excursion against its direction; load "
+        "step, the dip. Bound: "
         "physical lower bound on the move (energy / power at the 32 A limit) and our "
         "+-1 V settling over it (< 1 means faster than physics allows).",
         "",
