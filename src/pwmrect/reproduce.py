@@ -278,7 +278,7 @@ def _num(x: Any, digits: int = 4) -> str:
         return "n/a"
     if isinstance(x, float) and math.isinf(x):
         return "inf"
-    if abs(float(x)) < 1e-6:
+    if abs(float(x)) < 1e-9:
         return "0"
     return f"{float(x):.{digits}g}"
 
@@ -290,8 +290,10 @@ def _transient_rows(o: Outcome) -> list[str]:
     rows = []
     for name, tr in a["transients"].items():
         cut = "" if tr.get("complete", True) else " (cut)"
-        over = _num(tr["overshoot"], 3) + (" %" if name == "q_step" else " V")
-        under = _num(tr["undershoot"], 3) + ("" if name == "q_step" else " V")
+        over = _num(tr["overshoot"], 3)
+        over += "" if over == "n/a" else (" %" if name == "q_step" else " V")
+        under = _num(tr["undershoot"], 3)
+        under += "" if under == "n/a" or name == "q_step" else " V"
         rows.append(
             f"| {o.spec.id} | {name}{cut} | {_num(tr['initial'])} -> {_num(tr['target'])} | "
             f"{_ms(tr['settling_2pct'])} | {_ms(tr['settling_1v'])} | {over} | {under} | "
@@ -368,8 +370,13 @@ def _report(
             lines.append(
                 f"- `{o.spec.id}`: before the load step {_num(r['r_est_before'])} ohm "
                 f"(true {_num(r['r_before'])}), at the end {_num(r['r_est_end'])} ohm "
-                f"(true {_num(r['r_true'])}, error {_num(r['error_end_pct'], 3)} %), within 2 % "
-                f"after {_ms(r['t_within_2pct'])} ms; range {_num(r['r_est_min'])} .. "
+                f"(true {_num(r['r_true'])}, error {_num(r['error_end_pct'], 3)} %), "
+                + (
+                    "never within 2 % after the step"
+                    if r["t_within_2pct"] is None or math.isinf(r["t_within_2pct"])
+                    else f"within 2 % {_ms(r['t_within_2pct'])} ms after the step"
+                )
+                + f"; range {_num(r['r_est_min'])} .. "
                 f"{_num(r['r_est_max'])} ohm."
             )
         elif o.spec.adaptive:
