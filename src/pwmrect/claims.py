@@ -833,6 +833,16 @@ def build_claims(
         + "; with the derived law the regressor xdot_p vanishes in steady state, so the load "
         "is not identifiable from it",
     )
+    ps = analyses.get("paper-adaptive-derived-gamma1e-14")
+    r0 = _get(ps, "r_est", "r_est_before")
+    r1 = _get(ps, "r_est", "r_est_end")
+    if r0 is not None and r1 is not None:
+        claims[-1].reason += (
+            f"; with gamma = 1e-14 (stable) the derived law's R_est is {_fmt(r0, 'ohm')} just "
+            f"before the load step and {_fmt(r1, 'ohm')} 0.25 s after it (true 200 -> 100 ohm, "
+            f"a change of {_fmt(abs(r1 - r0), 'ohm')}): it moves while xdot_p is large "
+            "(start-up, reference step), not with the load"
+        )
     if xl is not None and "r_est" in xl:
         claims[-1].reason += (
             f"; practical mode's load-identifying design (regressor v_dc^2, nonzero in steady "

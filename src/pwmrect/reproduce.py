@@ -95,6 +95,15 @@ RUNS: tuple[RunSpec, ...] = (
         adaptive=True,
     ),
     RunSpec(
+        "paper-adaptive-derived-gamma1e-14",
+        "paper-adaptive",
+        "paper",
+        "Paper mode: adaptive BSC, eq:adaprule with gamma = 1e-14 (sensitivity: a gamma at "
+        "which the law does not blow up)",
+        {"adaptive_law": "derived", "gamma": 1e-14},
+        adaptive=True,
+    ),
+    RunSpec(
         "paper-bsc-h1e-5",
         "paper-bsc",
         "paper",
