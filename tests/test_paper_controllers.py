@@ -359,3 +359,21 @@ def test_reproduce_writes_report_for_ok_and_diverged_runs(tmp_path, monkeypatch)
     assert {c["id"] for c in claims} >= {"bsc_step_settling", "r_est_follows_r"}
     report = (out / "report.md").read_text()
     assert "paper-bsc/voltage.png" in report and "## The paper's claims" in report
+
+
+def test_python_step_equals_the_compiled_loop() -> None:
+    """Controller.step (Python) and the loop call the same kernel with the same state."""
+    from pwmrect.control.layout import N_MEAS
+
+    ctrl = PaperAdaptiveController(PLANT, adaptive_law="code")
+    res = simulate(PLANT, ctrl, References.paper(), _opts(0.003), initial=InitialState(v_dc=0.0))
+    ctrl.reset()
+    for k in range(res.t.size):
+        meas = np.zeros(N_MEAS)
+        meas[:7] = (res.i_d[k], res.i_q[k], res.v_dc[k], res.e_d[k], 0.0, res.omega[k], 0.0)
+        ref = np.array([res.v_dc_ref[k], res.q_ref[k]])
+        d_d, d_q, internals = ctrl.step(float(res.t[k]), meas, ref)
+        assert d_d == res.d_d_command[k] and d_q == res.d_q_command[k]
+        assert internals[0] == res.internals["r_est"][k]
+    ctrl.reset()
+    assert np.all(ctrl.state == 0.0)

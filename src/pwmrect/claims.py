@@ -624,7 +624,8 @@ def build_claims(
         lambda x: _below(x, 0.002),
         "ref_step",
         "backward-difference feed-forward of the reference step (xdot* = delta/h, "
-        f"xddot* = delta/h^2): {duty_current(pb, 'ref_step')} in paper mode; physically the "
+        f"xddot* = delta/h^2): {duty_current(pb, 'ref_step')} in paper mode, 2 % band (+-1 V "
+        f"takes {_fmt(_get(pb, 'transients', 'ref_step', 'settling_1v'), 's')}); physically the "
         "594 J must leave the capacitor through a current-limited converter, which takes "
         f"at least {_fmt(energy_bound(plant, 1000.0, 800.0, 200.0), 's')} at {i_lim:g} A",
         f"paper mode takes {_fmt(mp, 's')}",
