@@ -377,3 +377,21 @@ def test_python_step_equals_the_compiled_loop() -> None:
         assert internals[0] == res.internals["r_est"][k]
     ctrl.reset()
     assert np.all(ctrl.state == 0.0)
+
+
+@pytest.mark.parametrize(
+    ("paper_ok", "practical_ok", "feasible", "expected"),
+    [
+        (False, True, True, "not reproduced"),
+        (None, True, True, "not reproduced"),
+        (True, None, True, "reproduced"),
+        (True, True, False, "reproduced"),
+        (True, False, False, "artifact of feed-forward"),
+        (True, None, False, "artifact of feed-forward"),
+    ],
+)
+def test_verdict_rules(paper_ok, practical_ok, feasible, expected) -> None:  # type: ignore[no-untyped-def]
+    from pwmrect.claims import _verdict
+
+    verdict, _ = _verdict(paper_ok, practical_ok, feasible, "feed-forward (x): y", "fail")
+    assert verdict == expected
