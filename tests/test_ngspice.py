@@ -86,6 +86,7 @@ def test_netlist_nodes_elements_and_initial_state(op_1000_100: ng.OperatingPoint
     np.testing.assert_allclose(ic, op.initial_abc(), rtol=1e-14)
     assert f"Cdc dcp dcn 0.0033 IC={op.v_dc0:.15g}" in net
     assert "Rload dcp dcn 100" in net
+    assert "Rref dcn 0 10000000" in net  # the floating DC side's reference to the neutral
     # lower switch: complement of the same gate (threshold -0.5 on -v(gate))
     assert "SW(VT=0.5 VH=0 RON=0.001" in net and "SW(VT=-0.5 VH=0 RON=0.001" in net
     assert ".options method=gear" in net and "uic" in net and "wrdata" in net

@@ -13,7 +13,7 @@ The circuit written to ngspice is the one pwmrect's switching plant models
   :class:`NgspiceSettings`); the upper switch of leg k sits between ``pk`` and ``dcp``, the lower
   one between ``dcn`` and ``pk``;
 * the DC-link capacitor ``C`` between ``dcp`` and ``dcn`` with its initial voltage (``IC=``), the
-  load resistor ``R`` in parallel, and a 1 GOhm reference resistor ``dcn -> 0`` (see
+  load resistor ``R`` in parallel, and a 10 MOhm reference resistor ``dcn -> 0`` (see
   :class:`NgspiceSettings`).
 
 The gate signals come from pwmrect's own modulator, :func:`pwmrect.modulation.pwm.gate_edges`
@@ -48,7 +48,7 @@ import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -97,10 +97,14 @@ class NgspiceSettings:
         ``N`` [-]. 0.01 gives a junction drop of about 4 mV at 20 A (``N V_T = 0.26 mV``), the
         most ideal diode ngspice integrates without step-size trouble here.
     reference_resistance : float
-        Resistor from ``dcn`` to the grid neutral [ohm]. Without it the bridge and DC link float
-        (they meet the grid only through the inductors, whose initial currents act as current
-        sources at t = 0) and the matrix is singular; 1e9 lets about 0.5 uA of zero-sequence
-        current flow.
+        ``Rref`` from ``dcn`` to the grid neutral [ohm]. The bridge and the DC link meet the grid
+        only through the inductors, which become stiff current sources when ngspice cuts its
+        step at an edge: without ``Rref`` the matrix is singular, with a very weak one (1e9)
+        ngspice's step collapsed at some edges ("timestep too small"). 1e7 is robust at every
+        validation point and dissipates at most ``v_dc^2 / Rref`` (0.1 W at 1 kV, 1e-5 of
+        10 kW) as a zero-sequence current of < 0.1 mA. Should a run still abort, it is
+        repeated with ``Rref`` divided by 10 (:data:`REFERENCE_RETRIES` times) and the value
+        used is reported.
     gate_rise_time : float
         Rise/fall time of the PWL gate ramps [s], centred on the edge instants.
     max_step : float
@@ -120,7 +124,7 @@ class NgspiceSettings:
     diode_series_resistance: float = 1e-3
     diode_saturation_current: float = 1e-12
     diode_emission_coefficient: float = 0.1
-    reference_resistance: float = 1e9
+    reference_resistance: float = 1e7
     gate_rise_time: float = 10e-9
     max_step: float = 0.5e-6
     reltol: float = 1e-4
@@ -453,6 +457,10 @@ def write_netlist(
 # --------------------------------------------------------------------------------------------
 
 
+#: retries of an aborted ngspice run, each with the reference resistance divided by 10
+REFERENCE_RETRIES = 2
+
+
 def find_ngspice(executable: str = "ngspice") -> str:
     """Absolute path of ngspice, or :class:`PwmrectError` with the install command."""
     path = shutil.which(executable)
@@ -783,6 +791,8 @@ class NgspiceRun:
         The netlist that ran.
     n_edges : int
         Rows of the modulator's edge list.
+    reference_resistance : float
+        The ``Rref`` of the run that succeeded [ohm] (see :data:`REFERENCE_RETRIES`).
     """
 
     t: FloatArray
@@ -793,6 +803,7 @@ class NgspiceRun:
     cpu_time: float
     netlist: str
     n_edges: int
+    reference_resistance: float
 
 
 def run_ngspice_open_loop(
@@ -836,11 +847,20 @@ def run_ngspice_open_loop(
     s = settings or NgspiceSettings()
     find_ngspice(s.executable)
     edges, states = modulator_edges(modulation, op, params, carrier_frequency, t_end)
-    netlist = write_netlist(params, op, edges, states, t_end, s)
     with contextlib.ExitStack() as stack:
         if workdir is None:
             workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="pwmrect-ng-")))
-        data, wall = run_ngspice(netlist, workdir, s.timeout, s.executable)
+        attempt = s
+        for retry in range(REFERENCE_RETRIES + 1):
+            netlist = write_netlist(params, op, edges, states, t_end, attempt)
+            try:
+                data, wall = run_ngspice(netlist, workdir, attempt.timeout, attempt.executable)
+                break
+            except PwmrectError as exc:
+                if "aborted" not in str(exc) or retry == REFERENCE_RETRIES:
+                    raise
+                # time-step collapse at an edge: anchor the floating DC side more firmly
+                attempt = replace(attempt, reference_resistance=attempt.reference_resistance / 10)
     t = data["time"]
     if t[-1] < t_end * (1.0 - 1e-9):
         raise PwmrectError(f"ngspice stopped at t = {t[-1]:.6g} s before t_end = {t_end:.6g} s")
@@ -853,6 +873,7 @@ def run_ngspice_open_loop(
         cpu_time=_LAST_CPU[0],
         netlist=netlist,
         n_edges=int(edges.size),
+        reference_resistance=attempt.reference_resistance,
     )
 
 
@@ -1086,6 +1107,9 @@ def _errors(ref: WaveformMetrics, other: WaveformMetrics, ripple: bool) -> dict[
 
 #: which targets apply to which model (the averaged model has no switching ripple)
 CHECKED = {"switching": ("v_dc", "p", "q_over_s", "thd_sw"), "averaged": ("v_dc", "p", "q_over_s")}
+#: pwmrect models compared with ngspice; ``averaged_r_on`` (the averaged model with the bridge's
+#: on-resistance added to r) is reported for information and not checked
+MODELS = ("switching", "averaged", "averaged_r_on")
 
 
 def compare_point(
@@ -1115,6 +1139,11 @@ def compare_point(
     ng = run_ngspice_open_loop(params, op, t_end, modulation, carrier_frequency, s, workdir)
     sw = run_switching(params, op, t_end, (0.0, t_end), modulation, carrier_frequency, s)
     av = run_averaged(params, op, t_end, 1.0 / carrier_frequency, modulation)
+    # the averaged model with the bridge's conduction resistance added to r (exact in CCM when
+    # switch and diode resistances are equal: every phase always sees one conducting device)
+    r_eq = params.filter.resistance + 0.5 * (s.switch_on_resistance + s.diode_series_resistance)
+    p_eq = params.with_(filter=params.filter.with_(resistance=r_eq))
+    av_eq = run_averaged(p_eq, op, t_end, 1.0 / carrier_frequency, modulation)
     runs: dict[str, NgspiceRun | PwmrectRun] = {"ngspice": ng, "switching": sw, "averaged": av}
     metrics = {
         name: waveform_metrics(r.t, r.e_abc, r.i_abc, r.v_dc, f, t0, n)
@@ -1122,9 +1151,9 @@ def compare_point(
         if name != "averaged"
     }
     metrics["averaged"] = averaged_metrics(av, t0, n, f)
+    metrics["averaged_r_on"] = averaged_metrics(av_eq, t0, n, f)
     errors = {
-        name: _errors(metrics["ngspice"], metrics[name], name == "switching")
-        for name in ("switching", "averaged")
+        name: _errors(metrics["ngspice"], metrics[name], name == "switching") for name in MODELS
     }
     passed = {
         name: {key: bool(abs(errors[name][key]) <= TARGETS[key]) for key in CHECKED[name]}
@@ -1147,6 +1176,7 @@ def compare_point(
         "simulated_time": t_end,
         "ngspice_points": int(ng.t.size),
         "gate_edges": ng.n_edges,
+        "reference_resistance": ng.reference_resistance,
         "netlist": ng.netlist,
         "_plot": plot,
     }
@@ -1196,8 +1226,11 @@ def markdown_report(results: list[dict[str, Any]], settings: NgspiceSettings, qu
         "Targets (relative to ngspice): mean v_dc and P within "
         f"{100 * TARGETS['v_dc']:g} %, Q within {100 * TARGETS['q_over_s']:g} % of the apparent "
         f"power S, THD including the switching ripple within {100 * TARGETS['thd_sw']:g} % of "
-        "ngspice's (switching model only). Errors of Q are (Q - Q_ngspice) / S_ngspice; all "
-        "other errors are relative to the ngspice value.",
+        "ngspice's (switching model only). Errors of Q are (Q - Q_ngspice) / S_ngspice, of the "
+        "THD up to h = 50 absolute (percentage points); all other errors are relative to the "
+        "ngspice value. The last two columns (not checked) are the averaged model with the "
+        "bridge's on-resistance added to the filter resistance, i.e. the averaged equivalent of "
+        "the simulated circuit.",
         "",
         "ngspice settings: " + ", ".join(f"{k} = {v}" for k, v in asdict(settings).items()),
         "",
@@ -1215,16 +1248,17 @@ def markdown_report(results: list[dict[str, Any]], settings: NgspiceSettings, qu
             f"R = {op['load_resistance']:g} ohm; measured over {win['measure_cycles']} grid "
             f"cycles from t = {win['t_start']:.5g} s to {win['t_end']:.5g} s.",
             "",
-            "| quantity | unit | ngspice | switching | error | averaged | error |",
-            "| --- | --- | --- | --- | --- | --- | --- |",
+            "| quantity | unit | ngspice | switching | error | averaged | error "
+            "| averaged, r + R_on | error |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for key, (label, unit) in _LABELS.items():
             ek = _ERROR_KEY.get(key, key)
             cells = [label, unit, _fmt_value(key, m["ngspice"][key])]
-            for model in ("switching", "averaged"):
-                checked = ek in CHECKED[model]
+            for model in MODELS:
+                checked = ek in CHECKED.get(model, ())
                 cells.append(_fmt_value(key, m[model][key]))
-                cells.append(_fmt_err(ek, e[model][ek], checked, ok[model].get(ek)))
+                cells.append(_fmt_err(ek, e[model][ek], checked, ok.get(model, {}).get(ek)))
             out.append("| " + " | ".join(cells) + " |")
         tm = res["timings"]
         cp = res["cpu_times"]
@@ -1232,7 +1266,8 @@ def markdown_report(results: list[dict[str, Any]], settings: NgspiceSettings, qu
             "",
             f"Time for {res['simulated_time']:.4g} s simulated, wall (CPU): ngspice "
             f"{tm['ngspice']:.2f} s ({cp['ngspice']:.2f} s; {res['ngspice_points']} time "
-            f"points, {res['gate_edges']} gate-edge rows), pwmrect switching "
+            f"points, {res['gate_edges']} gate-edge rows, Rref = "
+            f"{res['reference_resistance']:g} ohm), pwmrect switching "
             f"{tm['switching']:.4f} s ({cp['switching']:.4f} s), averaged {tm['averaged']:.5f} s "
             f"({cp['averaged']:.5f} s); ratio ngspice / switching = "
             f"{tm['ngspice'] / max(tm['switching'], 1e-12):.0f} (wall), "
@@ -1430,9 +1465,12 @@ __all__ = [
     "PwmrectRun",
     "QUICK_POINTS",
     "QUICK_WINDOW",
+    "REFERENCE_RETRIES",
     "TARGETS",
     "WaveformMetrics",
+    "MODELS",
     "Window",
+    "averaged_metrics",
     "compare_point",
     "find_ngspice",
     "leg_pwl",
