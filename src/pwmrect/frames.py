@@ -82,13 +82,17 @@ def inverse_park(x_dq0: ArrayLike, theta: ArrayLike) -> FloatArray:
 
 
 def active_power(e_d: ArrayLike, e_q: ArrayLike, i_d: ArrayLike, i_q: ArrayLike) -> FloatArray:
-    """Physical three-phase active power ``P = 1.5 (e_d i_d + e_q i_q)`` [W] (amplitude-invariant)."""
+    """Physical three-phase active power ``P = 1.5 (e_d i_d + e_q i_q)`` [W].
+
+    Amplitude-invariant Park transform, any synchronous frame.
+    """
     return 1.5 * (np.asarray(e_d) * np.asarray(i_d) + np.asarray(e_q) * np.asarray(i_q))
 
 
 def reactive_power(e_d: ArrayLike, e_q: ArrayLike, i_d: ArrayLike, i_q: ArrayLike) -> FloatArray:
-    """Physical three-phase reactive power ``Q = 1.5 (e_q i_d - e_d i_q)`` [var] (amplitude-invariant).
+    """Physical three-phase reactive power ``Q = 1.5 (e_q i_d - e_d i_q)`` [var].
 
+    Amplitude-invariant Park transform, q axis leading (:mod:`pwmrect.frames`).
     Q > 0 when the current lags the voltage (the rectifier absorbs reactive power).
     """
     return 1.5 * (np.asarray(e_q) * np.asarray(i_d) - np.asarray(e_d) * np.asarray(i_q))
