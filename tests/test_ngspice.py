@@ -242,3 +242,27 @@ def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
     # the netlist written is the one that ran
     cir = (out / netlist).read_text()
     assert cir.count("\nS") == 6 and "wrdata" in cir
+
+
+def test_missed_targets_are_named() -> None:
+    """The verdict lists every missed target by point, model and quantity."""
+    res = {
+        "op": {"name": "800V-200ohm"},
+        "modulation": "svpwm",
+        "errors": {"switching": {"v_dc": 1e-3, "p": 1e-6}, "averaged": {"q_over_s": -4e-3}},
+        "pass": {"switching": {"v_dc": False, "p": True}, "averaged": {"q_over_s": False}},
+    }
+    misses = ng.target_misses([res])
+    assert misses == [
+        "800V-200ohm svpwm switching v_dc: error +0.1000 % (target 0.05 %)",
+        "800V-200ohm svpwm averaged q_over_s: error -0.4000 % (target 0.3 %)",
+    ]
+    assert ng.target_misses([{**res, "pass": {"switching": {"v_dc": True}}}]) == []
+
+
+@needs_ngspice
+def test_bad_output_directory_is_refused_before_any_run(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(PwmrectError, match="--out"):
+        ng.validate(blocker / "sub", quick=True, echo=lambda _: None)

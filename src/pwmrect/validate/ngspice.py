@@ -1369,9 +1369,12 @@ def validate(
     int
         0 when every target is met, 1 otherwise (the misses are printed).
     """
+    from ..io import check_output_dir
+
     params = params or paper_plant()
     s = settings or NgspiceSettings()
     find_ngspice(s.executable)
+    check_output_dir(Path(out_dir))  # refuse a bad --out before minutes of simulation
     if points is None:
         points = QUICK_POINTS if quick else FULL_POINTS
     window = QUICK_WINDOW if quick else FULL_WINDOW
@@ -1384,14 +1387,7 @@ def validate(
             f"delta = {op.angle_deg:g} deg)"
         )
         results.append(compare_point(params, op, window, modulation=mod, settings=s))
-    misses = [
-        f"{res['op']['name']} {res['modulation']} {model} {key}: error "
-        f"{100 * res['errors'][model][key]:+.4f} % (target {100 * TARGETS[key]:g} %)"
-        for res in results
-        for model, checks in res["pass"].items()
-        for key, ok in checks.items()
-        if not ok
-    ]
+    misses = target_misses(results)
     report = markdown_report(results, s, quick)
     payload = {
         "pwmrect_version": __version__,
@@ -1433,6 +1429,18 @@ def validate(
         return 1
     echo(f"validate: all targets met; report in {Path(out_dir) / 'validation.md'}")
     return 0
+
+
+def target_misses(results: Sequence[dict[str, Any]]) -> list[str]:
+    """One line per missed target of :func:`compare_point` results (empty: all met)."""
+    return [
+        f"{res['op']['name']} {res['modulation']} {model} {key}: error "
+        f"{100 * res['errors'][model][key]:+.4f} % (target {100 * TARGETS[key]:g} %)"
+        for res in results
+        for model, checks in res["pass"].items()
+        for key, ok in checks.items()
+        if not ok
+    ]
 
 
 def _warm_up(params: PlantParams, op: OperatingPoint, settings: NgspiceSettings) -> None:
@@ -1484,6 +1492,7 @@ __all__ = [
     "run_ngspice_open_loop",
     "run_switching",
     "switching_options",
+    "target_misses",
     "validate",
     "waveform_metrics",
     "write_netlist",
