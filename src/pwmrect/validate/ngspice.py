@@ -26,11 +26,12 @@ shoot-through).
 
 ``.tran`` runs with ``uic`` (the initial state passed in, no operating point) and a maximum step
 ``max_step``; ngspice puts a breakpoint at every PWL corner, so every switching edge is a time
-point. The integration method is Gear (order 2): the trapezoidal rule, ngspice's default, has no
-numerical damping and rings at the discontinuities of ideal switches (here it needed 48 times
-more time points and 25 times the run time), while Gear-2 is of the same order, L-stable, and
-damps them. ``wrdata`` writes the raw (non-uniform) time points in ASCII; every integral below is
-exact for the piecewise-linear interpolant of the samples, so nothing is resampled.
+point. The integration method is Gear (order 2): of the same order as the trapezoidal rule,
+ngspice's default, but L-stable, so it damps the spurious ringing the trapezoidal rule can show at
+the discontinuities of ideal switches (with a weak 1 GOhm reference it needed 48 times more time
+points; with the final settings both agree to ~1e-6, see docs/validation.md). ``wrdata``
+writes the raw (non-uniform) time points in ASCII; every integral below is exact for the
+piecewise-linear interpolant of the samples, so nothing is resampled.
 
 Measured over whole grid cycles after a settling interval (:func:`waveform_metrics`): mean
 v_dc, P (mean of ``sum_k e_k i_k``), Q of the fundamental phasors, fundamental current amplitude,
@@ -94,8 +95,11 @@ class NgspiceSettings:
     diode_saturation_current : float
         ``IS`` [A]. With ``N`` it sets the forward drop ``N V_T ln(I / IS)``.
     diode_emission_coefficient : float
-        ``N`` [-]. 0.01 gives a junction drop of about 4 mV at 20 A (``N V_T = 0.26 mV``), the
-        most ideal diode ngspice integrates without step-size trouble here.
+        ``N`` [-]. With ``IS = 1e-12`` the default 0.1 drops about 70-80 mV at 1-20 A. The knee
+        is deliberately far above ``R_on i`` (<= 22 mV), so a diode never shares current with
+        the conducting switch beside it (ngspice's ``S`` conducts both ways) and every leg
+        conducts through one 1 mOhm device, as in pwmrect; a 4 mV diode (``N = 0.01``) would
+        take part of the reverse current.
     reference_resistance : float
         ``Rref`` from ``dcn`` to the grid neutral [ohm]. The bridge and the DC link meet the grid
         only through the inductors, which become stiff current sources when ngspice cuts its
@@ -481,6 +485,21 @@ def run_ngspice(
 ) -> tuple[dict[str, FloatArray], float]:
     """Write ``netlist`` into ``workdir``, run ``ngspice -b`` there and parse its output.
 
+    Same as :func:`run_ngspice_timed` without the CPU time: returns ``(data, wall_time)``.
+    """
+    data, wall, _ = run_ngspice_timed(netlist, workdir, timeout, executable, output_file)
+    return data, wall
+
+
+def run_ngspice_timed(
+    netlist: str,
+    workdir: Path,
+    timeout: float = 900.0,
+    executable: str = "ngspice",
+    output_file: str = "waveforms.dat",
+) -> tuple[dict[str, FloatArray], float, float]:
+    """Write ``netlist`` into ``workdir``, run ``ngspice -b`` there and parse its output.
+
     Parameters
     ----------
     netlist : str
@@ -501,6 +520,14 @@ def run_ngspice(
         See :func:`parse_wrdata`.
     wall_time : float
         Wall time of the ngspice process [s].
+    cpu_time : float
+        CPU time (user + system) of the ngspice process [s] (NaN where not measurable).
+
+    Raises
+    ------
+    PwmrectError
+        ngspice missing (with the install command), exited with an error, wrote no output,
+        aborted its transient ("timestep too small") or exceeded ``timeout`` (it is killed).
     """
     exe = find_ngspice(executable)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -526,7 +553,7 @@ def run_ngspice(
             "raise the timeout"
         ) from exc
     wall = time.perf_counter() - t0
-    _LAST_CPU[0] = _children_cpu() - cpu0
+    cpu = _children_cpu() - cpu0
     log = proc.stdout + "\n--- stderr ---\n" + proc.stderr
     (workdir / "ngspice.log").write_text(log)
     aborted = "simulation(s) aborted" in log or "Timestep too small" in log
@@ -536,11 +563,7 @@ def run_ngspice(
             f"ngspice failed (exit {proc.returncode}, {'aborted' if aborted else 'no output'}); "
             f"log {workdir / 'ngspice.log'}: {tail}"
         )
-    return parse_wrdata(out), wall
-
-
-#: CPU time [s] of the last ngspice process (user + system), see :func:`run_ngspice`
-_LAST_CPU = [math.nan]
+    return parse_wrdata(out), wall, cpu
 
 
 def _children_cpu() -> float:
@@ -783,10 +806,11 @@ class NgspiceRun:
     v_dc : ndarray
         DC voltage [V].
     wall_time : float
-        Wall time of the ngspice process [s].
+        Wall time of the ngspice process that succeeded [s] (a retried run's first attempt is
+        not counted).
     cpu_time : float
-        CPU time (user + system) of the ngspice process [s]; unlike the wall time it does not
-        grow when other processes share the machine.
+        CPU time (user + system) of that process [s]; unlike the wall time it does not grow
+        when other processes share the machine.
     netlist : str
         The netlist that ran.
     n_edges : int
@@ -854,7 +878,9 @@ def run_ngspice_open_loop(
         for retry in range(REFERENCE_RETRIES + 1):
             netlist = write_netlist(params, op, edges, states, t_end, attempt)
             try:
-                data, wall = run_ngspice(netlist, workdir, attempt.timeout, attempt.executable)
+                data, wall, cpu = run_ngspice_timed(
+                    netlist, workdir, attempt.timeout, attempt.executable
+                )
                 break
             except PwmrectError as exc:
                 if "aborted" not in str(exc) or retry == REFERENCE_RETRIES:
@@ -870,7 +896,7 @@ def run_ngspice_open_loop(
         i_abc=np.column_stack([data["i(la)"], data["i(lb)"], data["i(lc)"]]),
         v_dc=data["v(dcp,dcn)"],
         wall_time=wall,
-        cpu_time=_LAST_CPU[0],
+        cpu_time=cpu,
         netlist=netlist,
         n_edges=int(edges.size),
         reference_resistance=attempt.reference_resistance,
@@ -1490,6 +1516,7 @@ __all__ = [
     "run_averaged",
     "run_ngspice",
     "run_ngspice_open_loop",
+    "run_ngspice_timed",
     "run_switching",
     "switching_options",
     "target_misses",
