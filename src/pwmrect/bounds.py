@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 
+from .control.references import modulation_max_id as modulation_max_id  # re-exported
 from .errors import ParameterError
 from .params import PlantParams, check_positive, check_range
 
@@ -143,25 +144,3 @@ def startup_time_bound(
     """
     R = params.load.resistance if resistance is None else resistance
     return transition_time_bound(params, R, params.grid.boost_minimum, v1, i_max)
-
-
-def modulation_max_id(
-    e_d: float, r: float, omega_l: float, v_dc: float, i_q: float, duty_max: float
-) -> float:
-    """Largest i_d [A] whose steady-state converter voltage fits the modulator's linear range.
-
-    Steady state of the averaged model: ``v_d = e_d - r i_d + w L i_q``, ``v_q = -r i_q - w L i_d``;
-    the largest root of ``v_d^2 + v_q^2 = (duty_max v_dc)^2`` in i_d. Returns ``-inf`` if no i_d is
-    feasible (then a reactive current must be drawn first). Pure-Python twin of the kernel helper
-    in :mod:`pwmrect.control.references`.
-    """
-    a = e_d + omega_l * i_q
-    b = r * i_q
-    vm = duty_max * v_dc
-    qa = r * r + omega_l * omega_l
-    qb = 2.0 * (-r * a + omega_l * b)
-    qc = a * a + b * b - vm * vm
-    disc = qb * qb - 4.0 * qa * qc
-    if disc < 0.0:
-        return -math.inf
-    return (-qb + math.sqrt(disc)) / (2.0 * qa)

@@ -11,7 +11,7 @@ from . import backstepping, open_loop, practical
 from .base import FloatArray
 
 
-@jit
+@jit(nrt=False)  # called once per sample with five arrays: no refcounting (see _jit.jit)
 def controller_step(
     kind: int,
     p: FloatArray,

@@ -21,6 +21,20 @@ from .base import Controller, FloatArray
 from .kinds import ControllerKind
 
 
+def open_loop_duty(modulation_index: float, angle_deg: float) -> tuple[float, float]:
+    """dq duty ratios ``(d_d, d_q) = (m/2)(cos delta, sin delta)`` of open-loop modulation.
+
+    Parameters
+    ----------
+    modulation_index : float
+        m [-].
+    angle_deg : float
+        delta [deg].
+    """
+    delta = math.radians(angle_deg)
+    return 0.5 * modulation_index * math.cos(delta), 0.5 * modulation_index * math.sin(delta)
+
+
 @jit
 def step(
     p: FloatArray, s: FloatArray, t: float, meas: FloatArray, ref: FloatArray, out: FloatArray
@@ -55,11 +69,7 @@ class OpenLoop(Controller):
     @property
     def duty(self) -> tuple[float, float]:
         """``(d_d, d_q) = (m/2)(cos delta, sin delta)``."""
-        delta = math.radians(self.angle_deg)
-        return (
-            0.5 * self.modulation_index * math.cos(delta),
-            0.5 * self.modulation_index * math.sin(delta),
-        )
+        return open_loop_duty(self.modulation_index, self.angle_deg)
 
     def parameter_vector(self) -> FloatArray:
         return np.array(self.duty)

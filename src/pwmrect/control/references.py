@@ -128,8 +128,10 @@ def modulation_max_id(
 ) -> float:
     """Largest steady-state i_d [A] whose converter voltage fits ``|v_dq| <= duty_max v_dc``.
 
-    Kernel twin of :func:`pwmrect.bounds.modulation_max_id` (``v_d = e_d - r i_d + w L i_q``,
-    ``v_q = -r i_q - w L i_d``); ``-inf`` when no i_d fits.
+    Steady state of the averaged model: ``v_d = e_d - r i_d + w L i_q``,
+    ``v_q = -r i_q - w L i_d``; the largest root of ``v_d^2 + v_q^2 = (duty_max v_dc)^2`` in i_d,
+    ``-inf`` when no i_d fits (a reactive current must be drawn first). Compiled, and callable
+    from Python too (re-exported by :mod:`pwmrect.bounds`).
     """
     a = e_d + omega_l * i_q
     b = r * i_q

@@ -57,6 +57,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import __version__
+from ..control.open_loop import open_loop_duty
 from ..errors import ParameterError, PwmrectError
 from ..frames import THETA0, TWO_PI_3
 from ..params import PlantParams, check_positive, paper_plant
@@ -189,12 +190,8 @@ class OperatingPoint:
 
     @property
     def duty(self) -> tuple[float, float]:
-        """``(d_d, d_q) = (m/2)(cos delta, sin delta)``."""
-        delta = math.radians(self.angle_deg)
-        return (
-            0.5 * self.modulation_index * math.cos(delta),
-            0.5 * self.modulation_index * math.sin(delta),
-        )
+        """``(d_d, d_q) = (m/2)(cos delta, sin delta)``, as the OpenLoop controller."""
+        return open_loop_duty(self.modulation_index, self.angle_deg)
 
     def initial_abc(self) -> tuple[float, float, float]:
         """Initial phase currents [A] at ``theta = THETA0`` (they sum to zero exactly)."""
