@@ -12,6 +12,7 @@ import math
 import os
 import shutil
 import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -421,3 +422,20 @@ def test_delegates_get_the_out_dir_and_return_their_status(run_cli: Run, tmp_pat
     assert proc.stdout.split() == ["validate", "PosixPath", str(tmp_path / "v"), "True"]
     proc = run_cli("validate", code=FAKE)
     assert proc.stdout.split() == ["validate", "PosixPath", "validation", "False"]
+
+
+def test_validate_without_ngspice_is_one_line(tmp_path: Path) -> None:
+    """No ngspice on PATH: one line naming ngspice and the install command, exit 2, no DIR."""
+    out = tmp_path / "validation"
+    env = dict(os.environ, PATH=str(tmp_path / "empty-bin"), MPLBACKEND="Agg")
+    proc = subprocess.run(
+        [sys.executable, "-m", "pwmrect", "validate", "--quick", "--out", str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    line = _assert_one_error_line(proc, "ngspice", "apt-get install ngspice")
+    assert line.startswith("error: ngspice: ")
+    assert not out.exists()
+    _no_staging_left(tmp_path)

@@ -268,7 +268,7 @@ def reproduce(
 ) -> None:
     """Reproduce the paper's results (paper and practical mode) and write a report into --out."""
     func = _delegate("pwmrect.reproduce", "reproduce", "reproduce")
-    _exit_code(_guarded(lambda: func(out)))
+    _exit_code(_guarded(lambda: func(out), "reproduce"))
 
 
 @app.command()
@@ -280,7 +280,7 @@ def validate(
 ) -> None:
     """Validate the switching model against ngspice and write the comparison into --out."""
     func = _delegate("pwmrect.validate.ngspice", "validate", "validate")
-    _exit_code(_guarded(lambda: func(out, quick)))
+    _exit_code(_guarded(lambda: func(out, quick), "ngspice"))
 
 
 def _version_callback(value: bool) -> None:

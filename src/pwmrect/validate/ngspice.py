@@ -467,7 +467,7 @@ def find_ngspice(executable: str = "ngspice") -> str:
     path = shutil.which(executable)
     if path is None:
         raise PwmrectError(
-            f"ngspice not found (looked for {executable!r} on PATH); install it with "
+            f"ngspice: not found (looked for {executable!r} on PATH); install it with "
             f"`{INSTALL_HINT}` (Debian/Ubuntu) and run again"
         )
     return path
