@@ -258,7 +258,7 @@ from pwmrect.errors import NotImplementedYet
 def future(table, plant):
     raise NotImplementedYet("controller.kind: 'future' is not implemented yet")
 
-registry.FACTORIES[("future", "any")] = future
+registry.FACTORIES = {**registry.FACTORIES, ("future", "any"): future}
 from pwmrect.cli import main
 sys.exit(main())
 """

@@ -316,7 +316,7 @@ def test_controller_not_implemented_is_deferred_to_run(
     def future(table: dict[str, Any], plant: Any) -> Any:
         raise NotImplementedYet("controller.kind: 'future' is not implemented yet")
 
-    monkeypatch.setitem(registry.FACTORIES, ("future", "any"), future)
+    monkeypatch.setattr(registry, "FACTORIES", {**registry.FACTORIES, ("future", "any"): future})
     text = re.sub(r"\[controller\][^\[]*", '[controller]\nkind = "future"\n', open_loop_toml)
     sc = Scenario.from_toml_text(text)  # parses: the kind is declared
     with pytest.raises(NotImplementedYet, match="not implemented yet"):

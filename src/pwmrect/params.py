@@ -15,8 +15,10 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Self
+from types import MappingProxyType
+from typing import Any, ClassVar, Self
 
 from .errors import ParameterError
 
@@ -42,7 +44,7 @@ def check_range(name: str, value: Any, lo: float, hi: float, unit: str) -> None:
 class _Validated:
     """Mixin: every float field listed in ``_units`` must be finite and > 0."""
 
-    _units: dict[str, str] = {}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({})
 
     def __post_init__(self) -> None:
         for f in fields(self):  # type: ignore[arg-type]
@@ -71,7 +73,7 @@ class Grid(_Validated):
 
     voltage_peak: float
     frequency: float
-    _units = {"voltage_peak": "V", "frequency": "Hz"}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({"voltage_peak": "V", "frequency": "Hz"})
 
     @property
     def omega(self) -> float:
@@ -111,7 +113,7 @@ class Filter(_Validated):
 
     inductance: float
     resistance: float
-    _units = {"inductance": "H", "resistance": "ohm"}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({"inductance": "H", "resistance": "ohm"})
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,7 @@ class DcLink(_Validated):
     """
 
     capacitance: float
-    _units = {"capacitance": "F"}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({"capacitance": "F"})
 
 
 @dataclass(frozen=True)
@@ -139,7 +141,7 @@ class Load(_Validated):
     """
 
     resistance: float
-    _units = {"resistance": "ohm"}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({"resistance": "ohm"})
 
 
 @dataclass(frozen=True)
@@ -157,7 +159,7 @@ class Rating(_Validated):
 
     power: float
     current_peak: float
-    _units = {"power": "W", "current_peak": "A"}
+    _units: ClassVar[Mapping[str, str]] = MappingProxyType({"power": "W", "current_peak": "A"})
 
 
 @dataclass(frozen=True)
@@ -238,13 +240,14 @@ class PaperGains:
             object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
 
-PRESETS: dict[str, Any] = {"paper": paper_plant}
+#: Named plant presets (read-only).
+PRESETS: Mapping[str, Callable[[], PlantParams]] = MappingProxyType({"paper": paper_plant})
 
 
 def plant_preset(name: str) -> PlantParams:
     """Plant parameters of a named preset (currently ``"paper"``)."""
     try:
-        return PRESETS[name]()  # type: ignore[no-any-return]
+        return PRESETS[name]()
     except KeyError:
         raise ParameterError(
             "plant.preset", f"unknown preset {name!r}; choose one of {sorted(PRESETS)}"

@@ -6,7 +6,8 @@ plant parameters, refuses unknown keys via :func:`take`, and returns a :class:`C
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 from ..errors import NotImplementedYet, ParameterError
@@ -149,14 +150,16 @@ def _not_yet(kind: str, mode: str) -> Factory:
 
 
 #: (kind, mode) -> factory. ``mode`` is ignored by kinds that have a single form (open-loop).
-FACTORIES: dict[tuple[str, str], Factory] = {
-    ("open-loop", "any"): _open_loop,
-    ("bsc", "paper"): _bsc_paper,
-    ("adaptive-bsc", "paper"): _adaptive_bsc_paper,
-    ("bsc", "practical"): _practical("bsc"),
-    ("adaptive-bsc", "practical"): _practical("adaptive-bsc"),
-    ("load-identifying-bsc", "practical"): _practical("load-identifying-bsc"),
-}
+FACTORIES: Mapping[tuple[str, str], Factory] = MappingProxyType(
+    {
+        ("open-loop", "any"): _open_loop,
+        ("bsc", "paper"): _bsc_paper,
+        ("adaptive-bsc", "paper"): _adaptive_bsc_paper,
+        ("bsc", "practical"): _practical("bsc"),
+        ("adaptive-bsc", "practical"): _practical("adaptive-bsc"),
+        ("load-identifying-bsc", "practical"): _practical("load-identifying-bsc"),
+    }
+)
 
 
 def build_controller(table: dict[str, Any], plant: PlantParams) -> Controller:
