@@ -10,7 +10,7 @@ from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any
 
-from ..errors import NotImplementedYet, ParameterError
+from ..errors import ParameterError
 from ..params import PlantParams
 from .base import Controller
 from .open_loop import OpenLoop
@@ -136,15 +136,6 @@ def _practical(kind: str) -> Factory:
             else pr.LoadIdentifyingController
         )
         return cls(plant, g, tr, li, es)
-
-    return factory
-
-
-def _not_yet(kind: str, mode: str) -> Factory:
-    def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
-        raise NotImplementedYet(
-            f"controller.kind: {kind!r} in {mode!r} mode is not implemented yet"
-        )
 
     return factory
 

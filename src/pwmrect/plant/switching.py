@@ -56,7 +56,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,6 +65,10 @@ from .._jit import jit
 from ..errors import ParameterError
 from ..modulation import pwm
 from ..params import PlantParams, check_positive
+
+if TYPE_CHECKING:
+    from ..sim.options import InitialState, SimOptions
+
 
 FloatArray = NDArray[np.float64]
 
@@ -197,7 +201,7 @@ class SwitchingOptions:
         return replace(self, **changes)
 
 
-def _coerce(options: Any) -> SwitchingOptions:
+def _coerce(options: SwitchingOptions | dict[str, Any] | None) -> SwitchingOptions:
     if options is None:
         return SwitchingOptions()
     if isinstance(options, SwitchingOptions):
@@ -209,10 +213,10 @@ def _coerce(options: Any) -> SwitchingOptions:
 
 def setup(
     params: PlantParams,
-    initial: Any,
+    initial: InitialState,
     v0: float,
-    switching_options: Any,
-    sim_options: Any = None,
+    switching_options: SwitchingOptions | dict[str, Any] | None,
+    sim_options: SimOptions | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Parameter vector and initial state of the switching plant.
 
@@ -280,7 +284,9 @@ def setup(
     return p, x0
 
 
-def fine_buffer(switching_options: Any, n: int, ts: float) -> tuple[FloatArray, NDArray[np.int64]]:
+def fine_buffer(
+    switching_options: SwitchingOptions | dict[str, Any] | None, n: int, ts: float
+) -> tuple[FloatArray, NDArray[np.int64]]:
     """Allocate the fine waveform buffer for ``n`` sampling intervals of ``ts`` [s].
 
     Returns

@@ -17,8 +17,9 @@ from ..modulation.limits import ModulationKind
 from ..params import PlantParams
 from ..plant import averaged, paper, switching
 from ..plant.kinds import PlantKind
+from ..plant.switching import SwitchingOptions
 from . import loop
-from .options import Environment, InitialState, References, SimOptions
+from .options import Environment, InitialState, References, SimOptions, StepProfile
 from .result import Result
 
 
@@ -30,8 +31,8 @@ def _plant_setup(
     model: str,
     params: PlantParams,
     initial: InitialState,
-    switching_options: Any,
-    options: SimOptions | None = None,
+    switching_options: SwitchingOptions | dict[str, Any] | None,
+    options: SimOptions,
 ) -> tuple[int, np.ndarray, np.ndarray, tuple[str, ...]]:
     v0 = params.grid.boost_minimum if initial.v_dc is None else initial.v_dc
     if v0 == 0.0 and model != "paper":
@@ -65,7 +66,7 @@ def simulate(
     environment: Environment | None = None,
     initial: InitialState | None = None,
     *,
-    switching_options: Any = None,
+    switching_options: SwitchingOptions | dict[str, Any] | None = None,
     metadata: dict[str, Any] | None = None,
 ) -> Result:
     """Simulate ``controller`` on the plant ``options.model`` and return the trace.
@@ -84,9 +85,10 @@ def simulate(
         Load resistance and grid steps; defaults to the nominal load and grid.
     initial : InitialState, optional
         Defaults to zero currents and the diode-bridge precharge sqrt(3) E.
-    switching_options : optional
-        Options of the switching plant (carrier, dead time...), see
-        :mod:`pwmrect.plant.switching`.
+    switching_options : SwitchingOptions or dict, optional
+        Options of the switching plant (carrier, dead time, recording...), see
+        :class:`pwmrect.plant.switching.SwitchingOptions`; a dict is read as the scenario's
+        ``[switching]`` table. Ignored by the averaged models.
     metadata : dict, optional
         Extra metadata kept in the result (e.g. the scenario).
 
@@ -96,7 +98,7 @@ def simulate(
         When a state becomes non-finite, exceeds 1e12 in magnitude, or v_dc <= 0.
     """
     environment = environment or Environment(
-        load_resistance=_constant(params.load.resistance, "load.resistance")
+        load_resistance=StepProfile.constant(params.load.resistance, "load.resistance")
     )
     initial = initial or InitialState()
     n = options.n_samples
@@ -202,14 +204,8 @@ def simulate(
     return result
 
 
-def _constant(value: float, name: str):  # type: ignore[no-untyped-def]
-    from .options import StepProfile
-
-    return StepProfile.constant(value, name)
-
-
 def _fine_buffers(
-    kind: int, switching_options: Any, n: int, ts: float
+    kind: int, switching_options: SwitchingOptions | dict[str, Any] | None, n: int, ts: float
 ) -> tuple[np.ndarray, np.ndarray]:
     if kind == PlantKind.SWITCHING:
         return switching.fine_buffer(switching_options, n, ts)
