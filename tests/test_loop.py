@@ -98,7 +98,7 @@ def test_divergence_names_time_and_state() -> None:
 def test_divergence_of_paper_bsc_on_the_correct_plant() -> None:
     """The paper's BSC (step references fed forward, no duty limit) on the averaged model drives
     v_dc below zero within milliseconds; the error names v_dc and a negative value."""
-    from pwmrect.control.backstepping import PaperBacksteppingController
+    from pwmrect.control.paper import PaperBacksteppingController
 
     opts = SimOptions(t_end=0.1, ts=1e-4, integrator="euler", model="averaged", modulation="none")
     with pytest.raises(SimulationDiverged) as info:
@@ -125,7 +125,7 @@ def test_paper_model_divergence_names_x_p() -> None:
 
 
 def paper_bsc_run(delay: bool):  # type: ignore[no-untyped-def]
-    from pwmrect.control.backstepping import PaperBacksteppingController
+    from pwmrect.control.paper import PaperBacksteppingController
 
     opts = SimOptions(
         t_end=0.01,
@@ -170,7 +170,7 @@ def test_computational_delay_shifts_applied_duty_by_one_sample() -> None:
 
 def test_delay_applies_the_limited_previous_command() -> None:
     """Limit, then delay: with SVPWM and the delay, d[k] = limit(command[k-1])."""
-    from pwmrect.control.backstepping import PaperBacksteppingController
+    from pwmrect.control.paper import PaperBacksteppingController
 
     opts = SimOptions(
         t_end=0.003,
@@ -241,7 +241,7 @@ def test_only_the_samples_beyond_the_limit_are_flagged() -> None:
     """The paper BSC on its own model with SVPWM over 1.3 s (it saturates until v_dc* = 800 V is
     reached after the 1.25 s step, then not): flags are exactly the samples whose command exceeds
     1/sqrt(3), and the count matches."""
-    from pwmrect.control.backstepping import PaperBacksteppingController
+    from pwmrect.control.paper import PaperBacksteppingController
 
     opts = SimOptions(t_end=1.3, ts=1e-4, integrator="euler", model="paper", modulation="svpwm")
     with pytest.warns(SaturationWarning):
@@ -258,7 +258,7 @@ def test_only_the_samples_beyond_the_limit_are_flagged() -> None:
 
 
 def test_to_pandas_columns_and_values() -> None:
-    from pwmrect.control.backstepping import PaperBacksteppingController
+    from pwmrect.control.paper import PaperBacksteppingController
 
     ctrl = PaperBacksteppingController(PLANT)
     opts = SimOptions(t_end=0.01, ts=1e-4, integrator="euler", model="paper", modulation="none")

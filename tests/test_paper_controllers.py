@@ -1,7 +1,7 @@
-"""Paper-mode BSC and adaptive BSC (control/backstepping.py) on the paper's own model.
+"""Paper-mode BSC and adaptive BSC (control/paper.py) on the paper's own model.
 
 Everything here is deterministic (no randomness). The closed-loop identities below are derived
-in the module docstring of :mod:`pwmrect.control.backstepping`:
+in the module docstring of :mod:`pwmrect.control.paper`:
 
 * voltage loop (eq:up with w1 -> rho_p sgn(e_s)) on the exact model:
   ``dV2/dt = -k_v e_v^2 - k_s e_s^2 - rho_p |e_s|`` with ``V2 = e_v^2/2 + e_s^2/2`` (eq:v2dot);
@@ -31,7 +31,7 @@ from pwmrect import (
     paper_plant,
     simulate,
 )
-from pwmrect.control.backstepping import PaperAdaptiveController, PaperBacksteppingController
+from pwmrect.control.paper import PaperAdaptiveController, PaperBacksteppingController
 from pwmrect.control.registry import build_controller
 from pwmrect.errors import ParameterError, SimulationDiverged
 from pwmrect.plant import paper as paper_model

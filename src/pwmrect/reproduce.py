@@ -680,7 +680,7 @@ def golden_results() -> dict[str, Result]:
     Q* 0 -> 5 kvar at 0.2 s; the adaptive run (law "code") adds R 200 -> 100 ohm at 0.15 s.
     Paper model, Euler, h = 1e-4 s, Table I gains.
     """
-    from .control.backstepping import PaperAdaptiveController, PaperBacksteppingController
+    from .control.paper import PaperAdaptiveController, PaperBacksteppingController
     from .params import paper_plant
     from .sim.options import Environment, InitialState, References, SimOptions, StepProfile
     from .sim.simulate import simulate

@@ -7,7 +7,7 @@ writing its kernel (signature in :mod:`pwmrect.control.layout`) and one branch h
 from __future__ import annotations
 
 from .._jit import jit
-from . import backstepping, open_loop, practical
+from . import open_loop, paper, practical
 from .base import FloatArray
 
 
@@ -25,9 +25,9 @@ def controller_step(
     if kind == 0:
         open_loop.step(p, s, t, meas, ref, out)
     elif kind == 1:
-        backstepping.paper_bsc_step(p, s, t, meas, ref, out)
+        paper.paper_bsc_step(p, s, t, meas, ref, out)
     elif kind == 2:
-        backstepping.paper_adaptive_step(p, s, t, meas, ref, out)
+        paper.paper_adaptive_step(p, s, t, meas, ref, out)
     elif kind == 3:
         practical.practical_bsc_step(p, s, t, meas, ref, out)
     elif kind == 4:

@@ -60,8 +60,8 @@ def _paper_gains(cfg: dict[str, Any], gamma: float = 1e-3) -> Any:
 
 
 def _bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller:
-    """``kind = "bsc", mode = "paper"``: Table I gains by default (control/backstepping.py)."""
-    from .backstepping import PaperBacksteppingController
+    """``kind = "bsc", mode = "paper"``: Table I gains by default (control/paper.py)."""
+    from .paper import PaperBacksteppingController
 
     cfg = take(table, {**_PAPER_GAINS, "load_resistance": None, "v_floor": 1.0})
     return PaperBacksteppingController(
@@ -72,7 +72,7 @@ def _bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller:
 def _adaptive_bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller:
     """``kind = "adaptive-bsc", mode = "paper"``: Table I gains; ``adaptive_law`` is
     "derived" (eq:adaprule) or "code" (section VI)."""
-    from .backstepping import PaperAdaptiveController
+    from .paper import PaperAdaptiveController
 
     cfg = take(
         table,
