@@ -51,7 +51,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,6 +62,10 @@ from ..errors import ParameterError, PwmrectError
 from ..frames import THETA0, TWO_PI_3
 from ..params import PlantParams, check_positive, paper_plant
 from ..plant.averaged import open_loop_steady_state
+
+if TYPE_CHECKING:
+    from ..plant.switching import SwitchingOptions
+    from ..sim import Result, SimOptions
 
 FloatArray = NDArray[np.float64]
 
@@ -906,17 +910,31 @@ def _grid_abc(t: FloatArray, params: PlantParams) -> FloatArray:
     return np.asarray(params.grid.voltage_peak * np.sin(w * t[:, None] - k[None, :]))
 
 
-def _pwmrect_inputs(params: PlantParams, op: OperatingPoint, t_end: float) -> dict[str, Any]:
-    from ..control.open_loop import OpenLoop
-    from ..sim import Environment, InitialState, References, StepProfile
+def _timed_open_loop_run(
+    params: PlantParams,
+    op: OperatingPoint,
+    sim: SimOptions,
+    switching: SwitchingOptions | None = None,
+) -> tuple[Result, float, float]:
+    """pwmrect under the open-loop controller of ``op``, started from its averaged steady state.
 
-    return {
-        "params": params,
-        "controller": OpenLoop(op.modulation_index, op.angle_deg),
-        "references": References(v_dc=StepProfile.constant(op.v_dc_target)),
-        "environment": Environment(load_resistance=StepProfile.constant(op.load_resistance)),
-        "initial": InitialState(i_d=op.i_d0, i_q=op.i_q0, v_dc=op.v_dc0),
-    }
+    Returns the result, its wall time [s] and its CPU time [s].
+    """
+    from ..control.open_loop import OpenLoop
+    from ..sim import Environment, InitialState, References, StepProfile, simulate
+
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    res = simulate(
+        params,
+        OpenLoop(op.modulation_index, op.angle_deg),
+        References(v_dc=StepProfile.constant(op.v_dc_target)),
+        sim,
+        environment=Environment(load_resistance=StepProfile.constant(op.load_resistance)),
+        initial=InitialState(i_d=op.i_d0, i_q=op.i_q0, v_dc=op.v_dc0),
+        switching_options=switching,
+    )
+    return res, time.perf_counter() - t0, time.process_time() - c0
 
 
 @dataclass
@@ -960,28 +978,15 @@ def run_switching(
     settings: NgspiceSettings | None = None,
 ) -> PwmrectRun:
     """pwmrect's switching plant under the open-loop controller, fine waveforms in ``record``."""
-    from ..sim import SimOptions, simulate
+    from ..sim import SimOptions
 
     s = settings or NgspiceSettings()
     ts = switching_options(s, carrier_frequency, record).sample_period
     # whole sampling intervals covering t_end (and the record window)
     t_sim = ts * math.ceil(max(t_end, record[1]) / ts + 1.0 - 1e-9)
     opts = switching_options(s, carrier_frequency, (record[0], t_sim))
-    inputs = _pwmrect_inputs(params, op, t_sim)
     sim = SimOptions(t_end=t_sim, ts=ts, model="switching", modulation=modulation)  # type: ignore[arg-type]
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    res = simulate(
-        inputs["params"],
-        inputs["controller"],
-        inputs["references"],
-        sim,
-        environment=inputs["environment"],
-        initial=inputs["initial"],
-        switching_options=opts,
-    )
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    res, wall, cpu = _timed_open_loop_run(params, op, sim, opts)
     w = res.waveforms
     if w is None:
         raise PwmrectError("the switching plant recorded no waveforms")
@@ -1005,10 +1010,9 @@ def run_averaged(
 ) -> PwmrectRun:
     """pwmrect's averaged plant (RK4, 4 substeps) under the open-loop controller, in abc form."""
     from ..frames import inverse_park
-    from ..sim import SimOptions, simulate
+    from ..sim import SimOptions
 
     t_sim = ts * math.ceil(t_end / ts + 1.0 - 1e-9)
-    inputs = _pwmrect_inputs(params, op, t_sim)
     sim = SimOptions(
         t_end=t_sim,
         ts=ts,
@@ -1017,18 +1021,7 @@ def run_averaged(
         substeps=4,
         modulation=modulation,  # type: ignore[arg-type]
     )
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    res = simulate(
-        inputs["params"],
-        inputs["controller"],
-        inputs["references"],
-        sim,
-        environment=inputs["environment"],
-        initial=inputs["initial"],
-    )
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    res, wall, cpu = _timed_open_loop_run(params, op, sim)
     t = res.t
     theta = params.grid.omega * t + THETA0
     i_abc = inverse_park(np.column_stack([res.i_d, res.i_q, np.zeros_like(t)]), theta)
