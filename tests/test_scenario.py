@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass
 from typing import Any
 
 import pytest
@@ -329,27 +328,15 @@ def test_unknown_controller_kind_is_refused(open_loop_toml: str) -> None:
 
 
 # ----------------------------------------------------------------------------- switching
-def test_switching_table_goes_through_from_table_when_defined(
-    open_loop_toml: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    seen: list[dict[str, Any]] = []
-
-    @dataclass(frozen=True)
-    class FakeOptions:
-        carrier_frequency: float
-
-        @classmethod
-        def from_table(cls, table: dict[str, Any]) -> FakeOptions:
-            seen.append(table)
-            if set(table) - {"carrier_frequency"}:
-                raise ParameterError("dead_time", "unknown key")
-            return cls(**table)
-
-    monkeypatch.setattr(switching, "SwitchingOptions", FakeOptions, raising=False)
-    text = open_loop_toml + "[switching]\ncarrier_frequency = 5000.0\n"
-    sc = Scenario.from_toml_text(text)
-    assert sc.switching_options() == FakeOptions(5000.0)
-    assert seen[0] == {"carrier_frequency": 5000.0}
+def test_switching_table_becomes_switching_options(open_loop_toml: str) -> None:
+    text = open_loop_toml + "[switching]\ncarrier_frequency = 5000.0\ndead_time = 1e-6\n"
+    opts = Scenario.from_toml_text(text).switching_options()
+    assert isinstance(opts, switching.SwitchingOptions)
+    assert opts.carrier_frequency == 5000.0 and opts.dead_time == 1e-6
+    assert Scenario.from_toml_text(open_loop_toml).switching_options() is None
     with pytest.raises(ParameterError) as info:
-        Scenario.from_toml_text(text + "dead_time = 1e-6\n")
+        Scenario.from_toml_text(text + "bogus = 1\n")
+    assert info.value.field == "switching.bogus"
+    with pytest.raises(ParameterError) as info:
+        Scenario.from_toml_text(text.replace("dead_time = 1e-6", "dead_time = -1e-6"))
     assert info.value.field == "switching.dead_time"

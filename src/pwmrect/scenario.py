@@ -45,6 +45,7 @@ from typing import Any
 from .control.base import Controller
 from .errors import NotImplementedYet, ParameterError, ScenarioError
 from .params import SQRT3, PlantParams, plant_preset
+from .plant.switching import SwitchingOptions
 from .sim.options import Environment, InitialState, References, SimOptions, StepProfile
 from .sim.result import Result
 
@@ -219,24 +220,12 @@ def _parse_initial(table: dict[str, Any]) -> InitialState:
     return InitialState(**kwargs)
 
 
-def _switching_factory() -> Any:
-    try:
-        from .plant import switching
-    except ImportError:  # pragma: no cover - the module ships with the package
-        return None
-    options = getattr(switching, "SwitchingOptions", None)
-    return getattr(options, "from_table", None)
-
-
-def _switching_options(table: dict[str, Any] | None) -> Any:
-    """The switching plant's options object when it defines one, else the raw table."""
+def _switching_options(table: dict[str, Any] | None) -> SwitchingOptions | None:
+    """The switching plant's options from the ``[switching]`` table (None without one)."""
     if table is None:
         return None
-    factory = _switching_factory()
-    if factory is None:
-        return dict(table)
     try:
-        return factory(dict(table))
+        return SwitchingOptions.from_table(dict(table))
     except ParameterError as exc:
         raise (exc if exc.field.startswith("switching") else exc.prefixed("switching")) from None
 
@@ -317,7 +306,7 @@ class Scenario:
         options = _parse_sim(_table(data["sim"], "sim"))
         initial = _parse_initial(_table(data.get("initial", {}), "initial"))
         switching = dict(_table(data["switching"], "switching")) if "switching" in data else None
-        _switching_options(switching)  # validate now when the plant defines its options
+        _switching_options(switching)  # validate now
         scenario = cls(
             name=name,
             description=description,
@@ -402,7 +391,7 @@ class Scenario:
 
         return build_controller(dict(self.controller_table), self.plant)
 
-    def switching_options(self) -> Any:
+    def switching_options(self) -> SwitchingOptions | None:
         """Options for :func:`pwmrect.simulate` ``switching_options`` (None without a table)."""
         return _switching_options(self.switching_table)
 
