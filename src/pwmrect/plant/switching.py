@@ -85,7 +85,11 @@ TWO_PI_3 = 2.0 * math.pi / 3.0
 P_L, P_R, P_C, P_RSW, P_RD, P_FC, P_DEAD, P_MOD, P_MAXSTEP = range(9)
 P_REC, P_REC_T0, P_REC_T1, P_DECIM, P_T_ENABLE = range(9, 14)
 P_MEM = 16
-N_P = P_MEM + pwm.MEM_SIZE
+#: scratch arrays of :func:`advance` (events, gates, topology, trial topology, RK4 output),
+#: kept in ``p`` so that no sampling interval allocates
+P_SCRATCH = P_MEM + pwm.MEM_SIZE
+_N_SCRATCH = 4 * pwm.MAX_EVENTS + 6 + 9 + 9 + 4
+N_P = P_SCRATCH + _N_SCRATCH
 
 #: bracket width of the located diode events [s]
 EVENT_TOLERANCE = 1e-11
@@ -273,7 +277,7 @@ def setup(
         p[P_REC_T1] = t1
     p[P_DECIM] = opt.record_decimation
     p[P_T_ENABLE] = opt.gates_enabled_at
-    p[P_MEM:] = pwm.new_memory()
+    p[P_MEM:P_SCRATCH] = pwm.new_memory()
     th = -0.5 * math.pi
     x0 = np.empty(4)
     for k in range(3):
@@ -822,19 +826,23 @@ def advance(
     fine, fine_count : ndarray
         Waveform buffer from :func:`fine_buffer`.
     """
-    mem = p[P_MEM : P_MEM + pwm.MEM_SIZE]
-    ev_t = np.empty(pwm.MAX_EVENTS)
-    ev_leg = np.empty(pwm.MAX_EVENTS)
-    ev_up = np.empty(pwm.MAX_EVENTS)
-    ev_lo = np.empty(pwm.MAX_EVENTS)
-    gates = np.zeros(6)
-    topo = np.zeros(9)
-    trial = np.zeros(9)
-    y = np.zeros(4)
+    mem = p[P_MEM:P_SCRATCH]
+    n = pwm.MAX_EVENTS
+    ev_t = p[P_SCRATCH : P_SCRATCH + n]
+    ev_leg = p[P_SCRATCH + n : P_SCRATCH + 2 * n]
+    ev_up = p[P_SCRATCH + 2 * n : P_SCRATCH + 3 * n]
+    ev_lo = p[P_SCRATCH + 3 * n : P_SCRATCH + 4 * n]
+    j = P_SCRATCH + 4 * n
+    gates = p[j : j + 6]
+    topo = p[j + 6 : j + 15]
+    trial = p[j + 15 : j + 24]
+    y = p[j + 24 : j + 28]
     if t0 < p[P_T_ENABLE] - 1e-9 * ts:
         n_ev = 0
         for k in range(3):
             mem[pwm.MEM_PER_LEG * k] = -1.0
+        for k in range(6):
+            gates[k] = 0.0
     else:
         n_ev = pwm.interval_events(
             int(p[P_MOD]),
