@@ -375,15 +375,6 @@ def test_write_csv(tmp_path: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- delegates
-ABSENT = """\
-import sys
-sys.modules["pwmrect.reproduce"] = None
-sys.modules["pwmrect.validate"] = None
-sys.modules["pwmrect.validate.ngspice"] = None
-from pwmrect.cli import main
-sys.exit(main())
-"""
-
 FAKE = """\
 import sys, types
 calls = []
@@ -404,13 +395,6 @@ sys.modules.update({"pwmrect.reproduce": rep, "pwmrect.validate": pkg,
 from pwmrect.cli import main
 sys.exit(main())
 """
-
-
-@pytest.mark.parametrize("command", ["reproduce", "validate"])
-def test_absent_delegate_is_reported_cleanly(run_cli: Run, tmp_path: Path, command: str) -> None:
-    proc = run_cli(command, "--out", tmp_path / "r", code=ABSENT)
-    _assert_one_error_line(proc, f"error: {command}:", "not implemented yet")
-    assert not (tmp_path / "r").exists()
 
 
 def test_delegates_get_the_out_dir_and_return_their_status(run_cli: Run, tmp_path: Path) -> None:

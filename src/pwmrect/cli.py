@@ -34,7 +34,7 @@ from typing import Annotated, Any, NoReturn
 import typer
 
 from . import __version__
-from .errors import NotImplementedYet, ParameterError, PwmrectError, SimulationDiverged
+from .errors import ParameterError, PwmrectError, SimulationDiverged
 
 EXIT_BAD_INPUT = 2
 
@@ -239,23 +239,7 @@ def presets() -> None:
     Console(width=120).print(table)
 
 
-# ----------------------------------------------------------------------------- delegates
-def _delegate(module: str, attr: str, command: str) -> Callable[..., int]:
-    """``module.attr`` or a clean "not implemented yet" (exit 2) when it has not landed."""
-    import importlib
-
-    try:
-        mod = importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name is not None and (module == exc.name or module.startswith(exc.name + ".")):
-            _fail(NotImplementedYet(f"{command}: not implemented yet ({module} is missing)"))
-        raise
-    func = getattr(mod, attr, None)
-    if func is None:
-        _fail(NotImplementedYet(f"{command}: not implemented yet ({module}.{attr} is missing)"))
-    return func  # type: ignore[no-any-return]
-
-
+# ----------------------------------------------------------------------------- reproduce, validate
 def _exit_code(code: Any) -> None:
     code = 0 if code is None else int(code)
     if code:
@@ -267,8 +251,9 @@ def reproduce(
     out: Annotated[Path, typer.Option("--out", "-o", help="Output directory.")] = Path("results"),
 ) -> None:
     """Reproduce the paper's results (paper and practical mode) and write a report into --out."""
-    func = _delegate("pwmrect.reproduce", "reproduce", "reproduce")
-    _exit_code(_guarded(lambda: func(out), "reproduce"))
+    from .reproduce import reproduce as run_reproduce  # imported here: keeps `--help` fast
+
+    _exit_code(_guarded(lambda: run_reproduce(out), "reproduce"))
 
 
 @app.command()
@@ -279,8 +264,9 @@ def validate(
     quick: Annotated[bool, typer.Option("--quick", help="Short runs only.")] = False,
 ) -> None:
     """Validate the switching model against ngspice and write the comparison into --out."""
-    func = _delegate("pwmrect.validate.ngspice", "validate", "validate")
-    _exit_code(_guarded(lambda: func(out, quick), "ngspice"))
+    from .validate.ngspice import validate as run_validate
+
+    _exit_code(_guarded(lambda: run_validate(out, quick), "ngspice"))
 
 
 def _version_callback(value: bool) -> None:
