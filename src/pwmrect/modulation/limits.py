@@ -25,14 +25,6 @@ class ModulationKind(IntEnum):
         return cls[name.upper()]
 
 
-#: Linear-range radius of |d_dq| per modulation kind.
-LINEAR_LIMIT = {
-    ModulationKind.NONE: math.inf,
-    ModulationKind.SVPWM: 1.0 / math.sqrt(3.0),
-    ModulationKind.SPWM: 0.5,
-}
-
-
 @jit
 def limit_duty(kind: int, d_d: float, d_q: float) -> tuple[float, float, bool]:
     """Scale ``(d_d, d_q)`` into the linear range of modulator ``kind``.
@@ -46,7 +38,7 @@ def limit_duty(kind: int, d_d: float, d_q: float) -> tuple[float, float, bool]:
     """
     if kind == 0:
         return d_d, d_q, False
-    radius = 1.0 / math.sqrt(3.0) if kind == 1 else 0.5
+    radius = 1.0 / math.sqrt(3.0) if kind == 1 else 0.5  # SVPWM / SPWM linear range
     mag = math.sqrt(d_d * d_d + d_q * d_q)
     if not math.isfinite(mag):
         return 0.0, 0.0, True
