@@ -55,7 +55,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -63,8 +63,9 @@ from numpy.typing import NDArray
 
 from .._jit import jit
 from ..errors import ParameterError
+from ..frames import THETA0, TWO_PI_3, inverse_park
 from ..modulation import pwm
-from ..params import PlantParams, check_positive
+from ..params import PlantParams, check_positive, check_range
 
 if TYPE_CHECKING:
     from ..sim.options import InitialState, SimOptions
@@ -78,8 +79,6 @@ STATE_NAMES = ("i_a", "i_b", "i_c", "v_dc")
 #: hold over the step ENDING at ``t`` (plot them with ``drawstyle="steps-pre"``)
 FINE_COLUMNS = ("t", "i_a", "i_b", "i_c", "v_dc", "v_pole_a", "v_pole_b", "v_pole_c")
 N_FINE = len(FINE_COLUMNS)
-
-TWO_PI_3 = 2.0 * math.pi / 3.0
 
 # parameter vector layout
 P_L, P_R, P_C, P_RSW, P_RD, P_FC, P_DEAD, P_MOD, P_MAXSTEP = range(9)
@@ -142,20 +141,20 @@ class SwitchingOptions:
         object.__setattr__(self, "carrier_frequency", float(self.carrier_frequency))
         if self.update not in ("single", "double"):
             raise ParameterError("update", f"must be 'single' or 'double', got {self.update!r}")
-        for name, hi in (
-            ("dead_time", 0.25 / self.carrier_frequency),
-            ("switch_resistance", math.inf),
-            ("diode_resistance", math.inf),
-            ("gates_enabled_at", math.inf),
+        for name, unit in (
+            ("dead_time", "s"),
+            ("switch_resistance", "ohm"),
+            ("diode_resistance", "ohm"),
+            ("gates_enabled_at", "s"),
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ParameterError(name, f"expected a number, got {value!r}")
-            if not (math.isfinite(value) and 0.0 <= value < hi) and not (
-                hi == math.inf and value == 0.0
-            ):
-                raise ParameterError(name, f"must be finite, >= 0 and < {hi:g}, got {value!r}")
-            object.__setattr__(self, name, float(value))
+            check_range(name, getattr(self, name), 0.0, math.inf, unit)
+            object.__setattr__(self, name, float(getattr(self, name)))
+        if self.dead_time >= 0.25 / self.carrier_frequency:
+            raise ParameterError(
+                "dead_time",
+                f"must be < 1/(4 f_c) = {0.25 / self.carrier_frequency:g} [s], "
+                f"got {self.dead_time!r}",
+            )
         check_positive("max_step", self.max_step, "s")
         if self.max_step > 1e-4:
             raise ParameterError("max_step", f"must be <= 1e-4 [s], got {self.max_step!r}")
@@ -200,8 +199,6 @@ class SwitchingOptions:
 
     def with_(self, **changes: Any) -> SwitchingOptions:
         """A copy with ``changes`` applied (validated again)."""
-        from dataclasses import replace
-
         return replace(self, **changes)
 
 
@@ -278,12 +275,8 @@ def setup(
     p[P_DECIM] = opt.record_decimation
     p[P_T_ENABLE] = opt.gates_enabled_at
     p[P_MEM:P_SCRATCH] = pwm.new_memory()
-    th = -0.5 * math.pi
     x0 = np.empty(4)
-    for k in range(3):
-        x0[k] = initial.i_d * math.cos(th - k * TWO_PI_3) - initial.i_q * math.sin(
-            th - k * TWO_PI_3
-        )
+    x0[:3] = inverse_park([initial.i_d, initial.i_q, 0.0], THETA0)
     x0[3] = v0
     return p, x0
 
