@@ -50,10 +50,10 @@ from numpy.typing import NDArray
 
 from .._jit import jit
 from ..errors import ParameterError
+from ..frames import TWO_PI_3
+from ..params import check_positive
 
 FloatArray = NDArray[np.float64]
-
-TWO_PI_3 = 2.0 * math.pi / 3.0
 
 #: modulator codes (same numbers as :class:`pwmrect.modulation.limits.ModulationKind`)
 SVPWM = 1
@@ -281,7 +281,7 @@ def interval_events(
             rising = (j0 + h) % 2 == 0
             fa = _f(kind, d_d, d_q, theta0, omega, t0, leg, ta, half_h, rising, ta)
             fb = _f(kind, d_d, d_q, theta0, omega, t0, leg, ta, half_h, rising, ta + half_h)
-            s_start = 1.0 if (fa > 0.0 if rising else fa >= 0.0) else 0.0
+            s_start = _ideal_state(fa, rising)
             # ideal edges of this half: possibly one at ta, possibly one inside
             for which in range(2):
                 if which == 0:
@@ -343,12 +343,18 @@ def interval_events(
 
 
 @jit(nrt=False)
+def _ideal_state(fa: float, rising: bool) -> float:
+    """Ideal upper-switch state right after the start of a carrier half where ``m - c = fa``
+    (at a tie, the state once the carrier has moved on)."""
+    return 1.0 if (fa > 0.0 if rising else fa >= 0.0) else 0.0
+
+
+@jit(nrt=False)
 def _state_after(
     kind: int, d_d: float, d_q: float, theta0: float, t0: float, half: float, rising: bool, leg: int
 ) -> float:
     """Ideal upper-switch state right after ``t0`` (used to start the first interval)."""
-    fa = _f(kind, d_d, d_q, theta0, 0.0, t0, leg, t0, half, rising, t0)
-    return 1.0 if (fa > 0.0 if rising else fa >= 0.0) else 0.0
+    return _ideal_state(_f(kind, d_d, d_q, theta0, 0.0, t0, leg, t0, half, rising, t0), rising)
 
 
 @jit(nrt=False)
@@ -394,14 +400,12 @@ def _edges_loop(
     carrier_frequency: float,
     dead_time: float,
     n_int: int,
+    mem: FloatArray,
     times: FloatArray,
     gates: FloatArray,
 ) -> int:
-    """Run :func:`interval_events` over ``n_int`` intervals with the loop's own arithmetic."""
-    mem = np.zeros(MEM_SIZE)
-    for k in range(3):
-        mem[MEM_PER_LEG * k] = -1.0
-        mem[MEM_PER_LEG * k + 3] = -1.0
+    """Run :func:`interval_events` over ``n_int`` intervals with the loop's own arithmetic,
+    starting from the modulator memory ``mem`` (:func:`new_memory`)."""
     ev_t = np.empty(MAX_EVENTS)
     ev_leg = np.empty(MAX_EVENTS)
     ev_up = np.empty(MAX_EVENTS)
@@ -501,8 +505,7 @@ def gate_edges(
         into one row.
     """
     code = kind_code(kind)
-    if not (math.isfinite(carrier_frequency) and carrier_frequency > 0.0):
-        raise ParameterError("switching.carrier_frequency", "must be finite and > 0 [Hz]")
+    check_positive("switching.carrier_frequency", carrier_frequency, "Hz")
     if not (math.isfinite(dead_time) and 0.0 <= dead_time < 0.25 / carrier_frequency):
         raise ParameterError("switching.dead_time", "must be in [0, 1/(4 f_c)) [s]")
     ts = sample_period(carrier_frequency, update)
@@ -520,6 +523,7 @@ def gate_edges(
         float(carrier_frequency),
         float(dead_time),
         n_int,
+        new_memory(),
         times,
         gates,
     )
