@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ParameterError
+from .frames import THETA0, park
 
 if TYPE_CHECKING:
     from .sim.result import Result
@@ -156,12 +157,8 @@ def undershoot(
     float
         Undershoot [-], >= 0; ``nan`` for a zero step.
     """
-    step = target - initial
-    if step == 0.0 or not math.isfinite(step):
-        return math.nan
-    _, yw = _window(t, y, t_start, t_end)
-    excess = float(np.max(np.sign(step) * (initial - yw)))
-    return max(excess, 0.0) / abs(step)
+    # beyond ``initial`` against the step = beyond the end point of the reversed step
+    return overshoot(t, y, target, initial, t_start, t_end)
 
 
 def peak(
@@ -316,7 +313,7 @@ def transient_metrics(
         settling_time=settling_time(tw, yw, target, band, t_start, t_end),
         overshoot=overshoot(tw, yw, initial, target),
         undershoot=undershoot(tw, yw, initial, target),
-        peak_error=float(np.max(np.abs(target - yw))),
+        peak_error=peak(tw, target - yw),
         steady_state_error=steady_state_error(tw, yw, target, tail, float(tw[-1])),
         iae=iae(tw, yw, target),
     )
@@ -433,13 +430,32 @@ def whole_cycles(
     return float(tt[-1] - n * period), float(tt[-1])
 
 
+def _cycles_window(
+    t: FloatArray, frequency: float, t0: float | None, n_cycles: int | None
+) -> tuple[float, float, int]:
+    """``(t0, t1, n)``: ``n`` whole cycles from ``t0``; a missing ``t0`` or ``n_cycles`` is taken
+    from :func:`whole_cycles` (the last ``n_cycles`` whole cycles, or as many as fit)."""
+    if n_cycles is None or t0 is None:
+        w0, w1 = whole_cycles(t, frequency, n_cycles)
+        n = int(round((w1 - w0) * frequency))
+        t0 = w0 if t0 is None else t0
+    else:
+        n = int(n_cycles)
+    return t0, t0 + n / frequency, n
+
+
 def _uniform(
     t: ArrayLike, y: ArrayLike, t0: float, t1: float, n_cycles: int
 ) -> tuple[FloatArray, FloatArray]:
     """Linear interpolation of ``y(t)`` at ``n_cycles * POINTS_PER_CYCLE`` points of [t0, t1)."""
-    n = n_cycles * POINTS_PER_CYCLE
-    tu = t0 + (t1 - t0) * np.arange(n) / n
+    tu = _uniform_times(t0, t1, n_cycles)
     return tu, np.interp(tu, np.asarray(t, dtype=float), np.asarray(y, dtype=float))
+
+
+def _uniform_times(t0: float, t1: float, n_cycles: int) -> FloatArray:
+    """The ``n_cycles * POINTS_PER_CYCLE`` uniform instants of [t0, t1) used by :func:`_uniform`."""
+    n = n_cycles * POINTS_PER_CYCLE
+    return np.asarray(t0 + (t1 - t0) * np.arange(n) / n, dtype=float)
 
 
 def harmonics(
@@ -449,8 +465,12 @@ def harmonics(
 
     ``y(t) ~ Re(sum_h Y_h exp(j h w (t - t0)))`` with ``w = 2 pi frequency``; ``Y_0`` is the mean.
     """
-    t1 = t0 + n_cycles / frequency
-    _, yu = _uniform(t, y, t0, t1, n_cycles)
+    _, yu = _uniform(t, y, t0, t0 + n_cycles / frequency, n_cycles)
+    return _phasors(yu, n_cycles, max_harmonic)
+
+
+def _phasors(yu: FloatArray, n_cycles: int, max_harmonic: int) -> NDArray[np.complex128]:
+    """:func:`harmonics` of the uniform samples ``yu`` of ``n_cycles`` whole cycles."""
     spec = np.fft.rfft(yu) / yu.size
     idx = np.arange(max_harmonic + 1) * n_cycles
     out = 2.0 * spec[idx]
@@ -490,15 +510,9 @@ def current_thd(
         ``i_rms`` [A]; ``t0``, ``t1`` [s].
     """
     tt = np.asarray(t, dtype=float)
-    if n_cycles is None or t0 is None:
-        w0, w1 = whole_cycles(tt, frequency, n_cycles)
-        n = int(round((w1 - w0) * frequency))
-        t0 = w0 if t0 is None else t0
-    else:
-        n = int(n_cycles)
-    t1 = t0 + n / frequency
+    t0, t1, n = _cycles_window(tt, frequency, t0, n_cycles)
     _, iu = _uniform(tt, i, t0, t1, n)
-    h = harmonics(tt, i, frequency, t0, n, max_harmonic)
+    h = _phasors(iu, n, max_harmonic)
     i1 = abs(h[1])
     rms2 = float(np.mean(iu * iu))
     rest2 = max(rms2 - abs(h[0]) ** 2 - 0.5 * i1 * i1, 0.0)
@@ -572,21 +586,17 @@ def power_quality(
     """
     tt = np.asarray(t, dtype=float)
     ii = np.asarray(i_abc, dtype=float)
-    if t0 is None or n_cycles is None:
-        w0, w1 = whole_cycles(tt, frequency, n_cycles)
-        n = int(round((w1 - w0) * frequency))
-        t0 = w0 if t0 is None else t0
-    else:
-        n = int(n_cycles)
-    t1 = t0 + n / frequency
+    t0, t1, n = _cycles_window(tt, frequency, t0, n_cycles)
+    tu = _uniform_times(t0, t1, n)
+    e_abc = grid_voltages(tu, e_peak, frequency)
     p = 0.0
     s = 0.0
     p1 = 0.0
     q1 = 0.0
     s1 = 0.0
     for k in range(3):
-        tu, iu = _uniform(tt, ii[:, k], t0, t1, n)
-        eu = grid_voltages(tu, e_peak, frequency)[:, k]
+        iu = np.interp(tu, tt, ii[:, k])
+        eu = e_abc[:, k]
         p += float(np.mean(eu * iu))
         s += math.sqrt(float(np.mean(eu * eu)) * float(np.mean(iu * iu)))
         spec_i = 2.0 * np.fft.rfft(iu)[n] / iu.size
@@ -695,21 +705,14 @@ def carrier_averaged(result: Result) -> Result:
             (np.interp(tk[ok], t, cum) - np.interp(tk[ok] - ts, t, cum)) / ts, dtype=float
         )
 
-    omega = float(result.omega[-1])
-    th = omega * t - 0.5 * math.pi
-    k = 2.0 * math.pi / 3.0
-    i_d_f = (2.0 / 3.0) * (
-        w["i_a"] * np.cos(th) + w["i_b"] * np.cos(th - k) + w["i_c"] * np.cos(th + k)
-    )
-    i_q_f = -(2.0 / 3.0) * (
-        w["i_a"] * np.sin(th) + w["i_b"] * np.sin(th - k) + w["i_c"] * np.sin(th + k)
-    )
+    i_abc = np.stack([w["i_a"], w["i_b"], w["i_c"]], axis=-1)
+    i_dq0 = park(i_abc, float(result.omega[-1]) * t + THETA0)
     v = result.v_dc.copy()
     i_d = result.i_d.copy()
     i_q = result.i_q.copy()
     v[ok] = interval_mean(w["v_dc"])
-    i_d[ok] = interval_mean(i_d_f)
-    i_q[ok] = interval_mean(i_q_f)
+    i_d[ok] = interval_mean(i_dq0[:, 0])
+    i_q[ok] = interval_mean(i_dq0[:, 1])
     meta = dict(result.metadata)
     meta["carrier_averaged"] = True
     return replace(result, v_dc=v, i_d=i_d, i_q=i_q, metadata=meta)
