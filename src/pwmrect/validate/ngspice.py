@@ -42,13 +42,12 @@ ripple. The averaged model is measured on its own dq trace (:func:`averaged_metr
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import shutil
 import subprocess
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -59,7 +58,10 @@ from numpy.typing import NDArray
 from .. import __version__
 from ..control.open_loop import open_loop_duty
 from ..errors import ParameterError, PwmrectError
-from ..frames import THETA0, TWO_PI_3
+from ..frames import THETA0, active_power, inverse_park, reactive_power
+from ..io import atomic_output, check_output_dir, write_json
+from ..metrics import grid_voltages
+from ..modulation import pwm
 from ..params import PlantParams, check_positive, paper_plant
 from ..plant.averaged import open_loop_steady_state
 
@@ -199,9 +201,8 @@ class OperatingPoint:
 
     def initial_abc(self) -> tuple[float, float, float]:
         """Initial phase currents [A] at ``theta = THETA0`` (they sum to zero exactly)."""
-        i_a = self.i_d0 * math.cos(THETA0) - self.i_q0 * math.sin(THETA0)
-        i_b = self.i_d0 * math.cos(THETA0 - TWO_PI_3) - self.i_q0 * math.sin(THETA0 - TWO_PI_3)
-        return i_a, i_b, -i_a - i_b
+        i_a, i_b, _ = inverse_park([self.i_d0, self.i_q0, 0.0], THETA0)
+        return float(i_a), float(i_b), float(-i_a - i_b)
 
 
 def operating_point(
@@ -298,8 +299,6 @@ def modulator_edges(
     upper_states : ndarray, shape (M, 3)
         Upper-switch gate of legs a, b, c (1 on, 0 off); the lower switch is the complement.
     """
-    from ..modulation import pwm  # the switching plant's own modulator (issue 4, C1)
-
     d_d, d_q = op.duty
     times, states = pwm.gate_edges(
         kind,
@@ -905,9 +904,7 @@ def run_ngspice_open_loop(
 
 
 def _grid_abc(t: FloatArray, params: PlantParams) -> FloatArray:
-    w = params.grid.omega
-    k = np.arange(3) * TWO_PI_3
-    return np.asarray(params.grid.voltage_peak * np.sin(w * t[:, None] - k[None, :]))
+    return grid_voltages(t, params.grid.voltage_peak, params.grid.frequency)
 
 
 def _timed_open_loop_run(
@@ -956,7 +953,7 @@ class PwmrectRun:
 
 def switching_options(
     settings: NgspiceSettings, carrier_frequency: float, record: tuple[float, float]
-) -> Any:
+) -> SwitchingOptions:
     """The switching plant's options matching the netlist: same on-resistances and carrier."""
     from ..plant.switching import SwitchingOptions
 
@@ -981,7 +978,7 @@ def run_switching(
     from ..sim import SimOptions
 
     s = settings or NgspiceSettings()
-    ts = switching_options(s, carrier_frequency, record).sample_period
+    ts = pwm.sample_period(carrier_frequency, "single")
     # whole sampling intervals covering t_end (and the record window)
     t_sim = ts * math.ceil(max(t_end, record[1]) / ts + 1.0 - 1e-9)
     opts = switching_options(s, carrier_frequency, (record[0], t_sim))
@@ -1055,8 +1052,8 @@ def averaged_metrics(
     return WaveformMetrics(
         v_dc=float(np.mean(run.v_dc[keep])),
         v_dc_ripple=0.0,
-        p=float(np.mean(1.5 * e_d * i_d)),
-        q=float(np.mean(-1.5 * e_d * i_q)),
+        p=float(np.mean(active_power(e_d, 0.0, i_d, i_q))),
+        q=float(np.mean(reactive_power(e_d, 0.0, i_d, i_q))),
         s=float(np.mean(1.5 * e_d * np.hypot(i_d, i_q))),
         i1=float(np.mean(np.hypot(i_d, i_q))),
         thd_50=0.0,
@@ -1339,18 +1336,6 @@ def _plot(results: list[dict[str, Any]], path: Path, frequency: float) -> None:
     plt.close(fig)
 
 
-@contextlib.contextmanager
-def _staging(out_dir: Path) -> Iterator[Path]:
-    try:
-        from ..io import atomic_output
-    except ImportError:  # pragma: no cover - io.py is part of the package
-        out_dir.mkdir(parents=True, exist_ok=True)
-        yield out_dir
-        return
-    with atomic_output(out_dir) as staging:
-        yield staging
-
-
 def validate(
     out_dir: Path,
     quick: bool = False,
@@ -1385,8 +1370,6 @@ def validate(
     int
         0 when every target is met, 1 otherwise (the misses are printed).
     """
-    from ..io import check_output_dir
-
     params = params or paper_plant()
     s = settings or NgspiceSettings()
     find_ngspice(s.executable)
@@ -1424,9 +1407,9 @@ def validate(
         "all_targets_met": not misses,
         "misses": misses,
     }
-    with _staging(Path(out_dir)) as stage:
+    with atomic_output(out_dir) as stage:
         (stage / "validation.md").write_text(report)
-        (stage / "validation.json").write_text(json.dumps(_jsonable(payload), indent=2) + "\n")
+        write_json(stage / "validation.json", payload)
         for res in results:
             name = f"netlist_{res['op']['name']}_{res['modulation']}.cir"
             (stage / name).write_text(res["netlist"])
@@ -1464,18 +1447,6 @@ def _warm_up(params: PlantParams, op: OperatingPoint, settings: NgspiceSettings)
     t = 2e-3
     run_switching(params, op, t, (0.0, t), settings=settings)
     run_averaged(params, op, t)
-
-
-def _jsonable(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.generic):
-        return _jsonable(obj.item())
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    return obj
 
 
 __all__ = [
