@@ -305,18 +305,20 @@ def test_load_step_changes_true_plant_only() -> None:
 
 
 # ----------------------------------------------------------------------------- claims
-def test_energy_bound_matches_bounds_module_and_design_notes() -> None:
+def test_analyse_attaches_the_physical_bounds(paper_bsc_run) -> None:  # type: ignore[no-untyped-def]
     from pwmrect.bounds import transition_time_bound
-    from pwmrect.claims import energy_bound, transient_bound
+    from pwmrect.claims import analyse
 
-    for v0, v1, r in ((1000.0, 800.0, 200.0), (1000.0, 800.0, 100.0), (538.7, 1000.0, 200.0)):
-        ours = energy_bound(PLANT, v0, v1, r)
-        assert ours == pytest.approx(transition_time_bound(PLANT, r, v0, v1), rel=1e-12)
-        assert transient_bound(PLANT, v0, v1, r) == pytest.approx(ours, rel=1e-12)
-    assert energy_bound(PLANT, 1000.0, 800.0, 200.0) == pytest.approx(0.031, abs=0.0005)
-    assert energy_bound(PLANT, 1000.0, 800.0, 100.0) == pytest.approx(0.0255, abs=0.0005)
-    # the paper-mode start from 0 V (refused by bounds.py, which needs v0 > 0)
-    assert 0.1 < transient_bound(PLANT, 0.0, 1000.0, 200.0) < 0.2
+    tr = analyse(paper_bsc_run, plant=PLANT)["transients"]
+    start, step = tr["start"], tr["ref_step"]
+    assert start["bound"] == transition_time_bound(PLANT, 200.0, 0.0, 1000.0)
+    assert step["bound"] == transition_time_bound(PLANT, 200.0, step["initial"], 800.0)
+    # the paper-mode start from 0 V is a valid transient for bounds.py
+    assert 0.1 < start["bound"] < 0.2
+    for t in (start, step):
+        assert t["bound_ratio"] == t["settling_1v"] / t["bound"]
+        assert t["extra"]["bound_ratio_2pct"] == t["settling_2pct"] / t["bound"]
+    assert math.isnan(analyse(paper_bsc_run)["transients"]["start"]["bound"])  # no plant given
 
 
 def test_claims_on_paper_mode_alone(paper_bsc_run) -> None:  # type: ignore[no-untyped-def]

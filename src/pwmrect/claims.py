@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .bounds import transition_time_bound
 from .metrics import settling_time
 
 if TYPE_CHECKING:
@@ -228,11 +229,24 @@ def events(result: Result) -> list[tuple[float, str]]:
     return sorted(out)
 
 
-def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
+def _add_bound(tr: Transient, result: Result, plant: PlantParams) -> None:
+    """Physical lower bound of a v_dc move (:func:`pwmrect.bounds.transition_time_bound` at the
+    load in force at its start) and the settling times over it."""
+    resistance = float(result.r_load[result.window(tr.t_start, tr.t_end).start])
+    tr.bound = transition_time_bound(plant, resistance, tr.initial, tr.target)
+    tr.bound_ratio = tr.settling_1v / tr.bound if tr.bound > 0 else math.nan
+    tr.extra["bound_ratio_2pct"] = tr.settling_2pct / tr.bound if tr.bound > 0 else math.nan
+
+
+def analyse(
+    result: Result, t_end: float | None = None, plant: PlantParams | None = None
+) -> dict[str, Any]:
     """All transients of a run (start, load step, v_dc* step, Q* step) and the peaks.
 
     ``t_end``: the nominal end of the run (a diverged run's partial trace ends earlier; a
-    transient whose window is cut short is then marked ``"complete": False``).
+    transient whose window is cut short is then marked ``"complete": False``). ``plant``: when
+    given, the start-up and the v_dc* step carry their physical lower bound (``bound``,
+    ``bound_ratio`` = +-1 V settling / bound, ``extra["bound_ratio_2pct"]``).
     """
     ev = events(result)
     t_last = float(result.t[-1])
@@ -253,6 +267,8 @@ def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
             out["r_est"] = r_est_tracking(result, t0, t1)
         else:
             tr = q_transient(result, t0, t1)
+        if plant is not None and cause in ("start", "vdc_ref"):
+            _add_bound(tr, result, plant)
         d = tr.to_dict()
         d["complete"] = complete
         out["transients"][tr.name] = d
@@ -278,54 +294,6 @@ def analyse(result: Result, t_end: float | None = None) -> dict[str, Any]:
     out["final_v_dc"] = float(result.v_dc[-1])
     out["final_q"] = float(result.q[-1])
     return out
-
-
-# ----------------------------------------------------------------------------- physical bounds
-def energy_bound(plant: PlantParams, v0: float, v1: float, resistance: float) -> float:
-    """Lower bound on the time to move v_dc from ``v0`` to ``v1`` [s] at the current limit.
-
-    Energy to move over the power available at the rating's current limit I (phase peak,
-    amplitude-invariant), ignoring the inductor energy (a small term):
-
-    * charging (``v1 > v0``): the DC side gets at most ``P_c = 1.5 e_d I - 1.5 r I^2`` and the
-      load takes ``v^2/R``: ``C v dv/dt <= P_c - v^2/R`` =>
-      ``T >= (R C / 2) ln((P_c - v0^2/R) / (P_c - v1^2/R))`` (``inf`` if ``v1^2/R >= P_c``);
-    * discharging (``v1 < v0``): regenerating at the limit the capacitor gives at most
-      ``P_r = 1.5 e_d I + 1.5 r I^2`` (the r losses add to the discharge) plus the load's
-      ``v^2/R``: ``T >= (R C / 2) ln((P_r + v0^2/R) / (P_r + v1^2/R))``.
-
-    The same bound as :func:`pwmrect.bounds.transition_time_bound`, which refuses v0 = 0.
-    """
-    C = plant.dc_link.capacitance
-    e_d = plant.grid.e_d
-    r = plant.filter.resistance
-    current = plant.rating.current_peak
-    k = 0.5 * resistance * C
-    if v1 > v0:
-        p_c = 1.5 * e_d * current - 1.5 * r * current * current
-        if v1 * v1 / resistance >= p_c:
-            return math.inf
-        return k * math.log((p_c - v0 * v0 / resistance) / (p_c - v1 * v1 / resistance))
-    p_r = 1.5 * e_d * current + 1.5 * r * current * current
-    return k * math.log((p_r + v0 * v0 / resistance) / (p_r + v1 * v1 / resistance))
-
-
-def transient_bound(plant: PlantParams, v0: float, v1: float, resistance: float) -> float:
-    """Physical lower bound of a v_dc transient [s].
-
-    :func:`pwmrect.bounds.transition_time_bound` (same energy / power argument, zero reactive
-    current); it refuses ``v0 = 0`` (the paper-mode start), where :func:`energy_bound` is used.
-    """
-    from .errors import ParameterError
-
-    try:
-        from .bounds import transition_time_bound
-    except ImportError:  # pragma: no cover - bounds.py ships with the package
-        return energy_bound(plant, v0, v1, resistance)
-    try:
-        return float(transition_time_bound(plant, resistance, v0, v1))
-    except ParameterError:
-        return energy_bound(plant, v0, v1, resistance)
 
 
 # ----------------------------------------------------------------------------- claims
@@ -627,7 +595,7 @@ def build_claims(
         f"xddot* = delta/h^2): {duty_current(pb, 'ref_step')} in paper mode, 2 % band (+-1 V "
         f"takes {_fmt(_get(pb, 'transients', 'ref_step', 'settling_1v'), 's')}); physically the "
         "594 J must leave the capacitor through a current-limited converter, which takes "
-        f"at least {_fmt(energy_bound(plant, 1000.0, 800.0, 200.0), 's')} at {i_lim:g} A",
+        f"at least {_fmt(transition_time_bound(plant, 200.0, 1000.0, 800.0), 's')} at {i_lim:g} A",
         f"paper mode takes {_fmt(mp, 's')}",
     )
     pf = analyses.get("paper-bsc-h1e-5")

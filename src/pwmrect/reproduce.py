@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .claims import analyse, build_claims, claims_markdown, transient_bound
+from .claims import analyse, build_claims, claims_markdown
 from .errors import NotImplementedYet, SimulationDiverged
 from .sim.result import Result
 
@@ -199,27 +199,12 @@ def run_spec(spec: RunSpec) -> Outcome:
                     result = short.run()
                 except SimulationDiverged:
                     result = None
-    analysis = analyse(result, t_end) if result is not None else None
-    if analysis is not None and result is not None:
-        _add_bounds(analysis, result, sc.plant)
-        if result.waveforms:
-            from .metrics import switching_report
+    analysis = analyse(result, t_end, sc.plant) if result is not None else None
+    if analysis is not None and result is not None and result.waveforms:
+        from .metrics import switching_report
 
-            analysis["switching"] = switching_report(result)
+        analysis["switching"] = switching_report(result)
     return Outcome(spec, result, status, analysis, time.perf_counter() - t0, t_end, sc.plant)
-
-
-def _add_bounds(analysis: dict[str, Any], result: Result, plant: Any) -> None:
-    """Physical lower bound (energy / power at the current limit) beside each v_dc move."""
-    for name in ("start", "ref_step"):
-        tr = analysis["transients"].get(name)
-        if tr is None:
-            continue
-        k = int(np.searchsorted(result.t, tr["t_start"] - 1e-12))
-        bound = transient_bound(plant, tr["initial"], tr["target"], float(result.r_load[k]))
-        tr["bound"] = bound
-        tr["bound_ratio"] = tr["settling_1v"] / bound if bound > 0 else math.nan
-        tr["extra"]["bound_ratio_2pct"] = tr["settling_2pct"] / bound if bound > 0 else math.nan
 
 
 # ----------------------------------------------------------------------------- figures
