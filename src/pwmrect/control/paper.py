@@ -176,6 +176,14 @@ def _references(
 
 
 @jit
+def _measured(meas: FloatArray) -> tuple[float, float, float]:
+    """``(P, Q, x_p)``: eq:Power_active, eq:Power_reactive (paper units, no 1.5) and V_o^2."""
+    i_d, i_q, e_d, e_q = meas[M_I_D], meas[M_I_Q], meas[M_E_D], meas[M_E_Q]
+    v_o = meas[M_V_DC]
+    return e_d * i_d + e_q * i_q, e_q * i_d - e_d * i_q, v_o * v_o
+
+
+@jit
 def _law(
     p: FloatArray,
     a_used: float,
@@ -229,11 +237,7 @@ def paper_bsc_step(
     Internals: ``e_v [V^2], e_s [V^2/s], e_q [var paper], u_p [W/s paper], u_q [var/s paper],
     xdot_p [V^2/s]``.
     """
-    i_d, i_q, e_d, e_q = meas[M_I_D], meas[M_I_Q], meas[M_E_D], meas[M_E_Q]
-    v_o = meas[M_V_DC]
-    P = e_d * i_d + e_q * i_q  # eq:Power_active (paper units, no 1.5)
-    Q = e_q * i_d - e_d * i_q  # eq:Power_reactive
-    x_p = v_o * v_o
+    P, Q, x_p = _measured(meas)
     xdot_p = p[P_A_PN] * x_p + p[P_B_PN] * P  # exact model derivative, R known (eq:matrixMain)
     x_ref, xd, xdd, q_ref, qd, h = _references(s, t, ref)
     e_v, e_s, e_q_err, u_p, u_q = _law(
@@ -258,11 +262,7 @@ def paper_adaptive_step(
     Internals: ``r_est [ohm], a_used [1/s], e_v [V^2], e_s [V^2/s], e_q [var paper],
     xdot_p [V^2/s]``.
     """
-    i_d, i_q, e_d, e_q = meas[M_I_D], meas[M_I_Q], meas[M_E_D], meas[M_E_Q]
-    v_o = meas[M_V_DC]
-    P = e_d * i_d + e_q * i_q  # eq:Power_active (paper units, no 1.5)
-    Q = e_q * i_d - e_d * i_q  # eq:Power_reactive
-    x_p = v_o * v_o
+    P, Q, x_p = _measured(meas)
     started = s[S_STARTED] != 0.0
     x_ref, xd, xdd, q_ref, qd, h = _references(s, t, ref)
     if started:

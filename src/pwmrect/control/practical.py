@@ -88,7 +88,9 @@ flag of the previous sample, or this controller's own current / duty limit).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -252,32 +254,15 @@ def practical_core(
     ia_target = -p[P_IA] * assist_frac
 
     if s[S_INIT] == 0.0:
+        # first sample; every state not set here starts at 0 (initial_state)
         s[S_INIT] = 1.0
         s[S_TPREV] = t
         s[S_XR] = x
-        s[S_XRD] = 0.0
-        s[S_ACC] = 0.0
         s[S_QF] = i_q
-        s[S_QFD] = 0.0
-        s[S_AF] = 0.0
-        s[S_AFD] = 0.0
-        s[S_IF] = 0.0
-        s[S_IFD] = 0.0
         s[S_FF] = i_d
-        s[S_FFD] = 0.0
         s[S_FFU] = i_d
-        s[S_ETA] = 0.0
-        s[S_SIGQ] = 0.0
-        s[S_EIQ] = 0.0
-        s[S_Z1] = 0.0
         s[S_THETA] = p[P_THETA0]
-        s[S_THDOT] = 0.0
         s[S_XHAT] = math.log(x)
-        s[S_DD] = 0.0
-        s[S_DQ] = 0.0
-        s[S_FLAG] = 0.0
-        s[S_NCLAMP] = 0.0
-        s[S_NDUTY] = 0.0
         dt = 0.0
     else:
         dt = t - s[S_TPREV]
@@ -871,14 +856,19 @@ class LoadIdentifyingController(PracticalAdaptiveController):
         return PracticalGains()
 
 
-def default_gains(kind: str) -> PracticalGains:
-    """Tuned default gains of a practical design (``"bsc"``, ``"adaptive-bsc"``,
-    ``"load-identifying-bsc"``)."""
-    classes: dict[str, type[_PracticalBase]] = {
+#: scenario ``kind`` -> practical design (control/registry.py builds them from TOML)
+DESIGNS: Mapping[str, type[_PracticalBase]] = MappingProxyType(
+    {
         "bsc": PracticalBacksteppingController,
         "adaptive-bsc": PracticalAdaptiveController,
         "load-identifying-bsc": LoadIdentifyingController,
     }
-    if kind not in classes:
+)
+
+
+def default_gains(kind: str) -> PracticalGains:
+    """Tuned default gains of a practical design (``"bsc"``, ``"adaptive-bsc"``,
+    ``"load-identifying-bsc"``)."""
+    if kind not in DESIGNS:
         raise ParameterError("controller.kind", f"no practical design {kind!r}")
-    return classes[kind].default_gains()
+    return DESIGNS[kind].default_gains()

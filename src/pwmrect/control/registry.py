@@ -7,11 +7,12 @@ plant parameters, refuses unknown keys via :func:`take`, and returns a :class:`C
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import asdict
 from types import MappingProxyType
 from typing import Any
 
 from ..errors import ParameterError
-from ..params import PlantParams
+from ..params import PaperGains, PlantParams
 from .base import Controller
 from .open_loop import OpenLoop
 
@@ -40,21 +41,13 @@ def _open_loop(table: dict[str, Any], plant: PlantParams) -> Controller:
     return OpenLoop(cfg["modulation_index"], cfg["angle_deg"])
 
 
-_PAPER_GAINS = {"k_v": 500.0, "k_s": 500.0, "k_q": 0.2, "rho_p": 0.5, "rho_q": 0.5}
+#: Table I gains (the defaults of params.PaperGains); gamma is a key of the adaptive BSC only
+_PAPER_GAINS = {k: v for k, v in asdict(PaperGains()).items() if k != "gamma"}
 
 
-def _paper_gains(cfg: dict[str, Any], gamma: float = 1e-3) -> Any:
-    from ..params import PaperGains
-
+def _paper_gains(cfg: dict[str, Any]) -> PaperGains:
     try:
-        return PaperGains(
-            k_v=cfg["k_v"],
-            k_s=cfg["k_s"],
-            k_q=cfg["k_q"],
-            rho_p=cfg["rho_p"],
-            rho_q=cfg["rho_q"],
-            gamma=cfg.get("gamma", gamma),
-        )
+        return PaperGains(**{k: cfg[k] for k in (*_PAPER_GAINS, "gamma") if k in cfg})
     except ParameterError as exc:
         raise exc.prefixed("controller") from None
 
@@ -78,7 +71,7 @@ def _adaptive_bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller
         table,
         {
             **_PAPER_GAINS,
-            "gamma": 1e-3,
+            "gamma": PaperGains().gamma,
             "adaptive_law": "derived",
             "initial_resistance": None,
             "v_floor": 1.0,
@@ -96,46 +89,38 @@ def _adaptive_bsc_paper(table: dict[str, Any], plant: PlantParams) -> Controller
 def _practical(kind: str) -> Factory:
     """Factory of a practical design (control/practical.py); every design constant overridable.
 
-    Keys (flat in the ``[controller]`` table): the fields of PracticalGains (k_v, k_s, k_q, k_i,
-    coupling), TrajectoryDesign (power_margin, power_slew, gain, brake_fraction, q_bandwidth,
-    id_filter_bandwidth, startup_iq, startup_until, assist_bandwidth, modulation_margin),
-    LimitDesign (current_limit [default: rating], virtual_current_fraction, duty_limit), the
-    assumed ``load_resistance`` (bsc) or EstimatorDesign (r_min, r_max, r_initial, bandwidth,
-    damping, gamma) for the adaptive designs.
+    Keys (flat in the ``[controller]`` table): the fields of PracticalGains, TrajectoryDesign
+    and LimitDesign, then the assumed ``load_resistance`` (bsc) or the fields of EstimatorDesign
+    (the adaptive designs); the defaults are those of the design built on ``plant`` (current
+    limit from the rating, initial estimate at the nominal load).
     """
 
     def factory(table: dict[str, Any], plant: PlantParams) -> Controller:
-        from dataclasses import asdict
-
         from . import practical as pr
 
-        gains = asdict(pr.default_gains(kind))
-        traj = asdict(pr.TrajectoryDesign())
-        lim = asdict(pr.LimitDesign(current_limit=plant.rating.current_peak))
-        est = asdict(pr.EstimatorDesign(r_initial=plant.load.resistance))
-        allowed: dict[str, Any] = {**gains, **traj, **lim}
+        cls = pr.DESIGNS[kind]
+        nominal = cls(plant)
+        records: dict[str, Any] = {
+            "gains": nominal.gains,
+            "trajectory": nominal.trajectory,
+            "limits": nominal.limits,
+        }
+        if kind != "bsc":
+            records["estimator"] = nominal.estimator
+        allowed = {k: v for record in records.values() for k, v in asdict(record).items()}
         if kind == "bsc":
-            allowed["load_resistance"] = plant.load.resistance
-        else:
-            allowed.update(est)
+            allowed["load_resistance"] = nominal.load_resistance
         cfg = take(table, allowed)
         try:
-            g = pr.PracticalGains(**{k: cfg[k] for k in gains})
-            tr = pr.TrajectoryDesign(**{k: cfg[k] for k in traj})
-            li = pr.LimitDesign(**{k: cfg[k] for k in lim})
+            built = {
+                name: type(record)(**{k: cfg[k] for k in asdict(record)})
+                for name, record in records.items()
+            }
             if kind == "bsc":
-                return pr.PracticalBacksteppingController(
-                    plant, g, tr, li, load_resistance=cfg["load_resistance"]
-                )
-            es = pr.EstimatorDesign(**{k: cfg[k] for k in est})
+                return cls(plant, load_resistance=cfg["load_resistance"], **built)
+            return cls(plant, **built)
         except ParameterError as exc:
             raise exc.prefixed("controller") from None
-        cls = (
-            pr.PracticalAdaptiveController
-            if kind == "adaptive-bsc"
-            else pr.LoadIdentifyingController
-        )
-        return cls(plant, g, tr, li, es)
 
     return factory
 
