@@ -67,15 +67,20 @@ def _integrate(p: float, r_load: float, v0: float, v1: float) -> float:
 
 
 @pytest.mark.parametrize(
-    ("r_load", "v0", "v1", "expected"),
-    [(200.0, 1000.0, 800.0, 0.031), (100.0, 1000.0, 800.0, 0.0255), (200.0, 539.0, 1000.0, 0.102)],
+    ("r_load", "v0", "v1", "expected", "last_digit"),
+    [
+        (200.0, 1000.0, 800.0, 0.031, 1e-3),
+        (100.0, 1000.0, 800.0, 0.0256, 1e-4),
+        (200.0, 539.0, 1000.0, 0.102, 1e-3),
+    ],
 )
-def test_closed_form_against_numerical_integration_and_notes(r_load, v0, v1, expected):
+def test_closed_form_against_numerical_integration_and_notes(r_load, v0, v1, expected, last_digit):
     t = transition_time_bound(PLANT, r_load, v0, v1, 32.0)
     p_lo, p_hi = net_power_limits(PLANT, 32.0)
     assert t == pytest.approx(_integrate(p_hi if v1 > v0 else p_lo, r_load, v0, v1), rel=1e-6)
-    # the design notes' figures (31 ms, 25.5 ms, 102 ms), confirmed to about 1 %
-    assert t == pytest.approx(expected, rel=0.012)
+    # the figures quoted in the issue and the docstring (31 ms, 25.6 ms, 102 ms), to the digits
+    # quoted: within half a unit of the last one
+    assert t == pytest.approx(expected, abs=0.5 * last_digit)
 
 
 def test_startup_bound_uses_precharge_and_nominal_load():
@@ -111,9 +116,16 @@ def test_modulation_max_id_is_on_the_limit_circle():
     assert 0.0 < modulation_max_id(E, R_F, W_L, 539.0, 0.0, dmax) < 5.0
     assert modulation_max_id(E, R_F, W_L, 539.0, -12.0, dmax) > 25.0
     assert modulation_max_id(E, R_F, W_L, 400.0, 0.0, dmax) == -math.inf
-    # kernel twin agrees
-    from pwmrect.control.references import modulation_max_id as kernel_twin
+    # the root found is the LARGEST i_d on the circle: a little more current does not fit
+    for v, iq, dm in ((700.0, 3.0, dmax), (539.0, -8.0, 0.95 * dmax), (1000.0, 0.0, dmax)):
+        i_d = modulation_max_id(E, R_F, W_L, v, iq, dm)
+        assert np.isfinite(i_d)
+        v_d = E - R_F * i_d + W_L * iq
+        v_q = -R_F * iq - W_L * i_d
+        assert math.hypot(v_d, v_q) == pytest.approx(dm * v, rel=1e-12)
+        i_more = i_d + 1e-3
+        assert math.hypot(E - R_F * i_more + W_L * iq, -R_F * iq - W_L * i_more) > dm * v
+    # bounds re-exports the compiled kernel helper itself (one implementation)
+    from pwmrect.control.references import modulation_max_id as kernel_helper
 
-    for args in ((E, R_F, W_L, 700.0, 3.0, dmax), (E, R_F, W_L, 539.0, -8.0, 0.95 * dmax)):
-        assert kernel_twin(*args) == pytest.approx(modulation_max_id(*args), rel=1e-12)
-    assert np.isfinite(modulation_max_id(E, R_F, W_L, 1000.0, 0.0, dmax))
+    assert modulation_max_id is kernel_helper

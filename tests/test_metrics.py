@@ -27,6 +27,12 @@ from pwmrect.sim.result import Result
 TS = 1e-4
 
 
+def _first_sample_after(t_settle: float, crossing: float) -> bool:
+    """``t_settle`` is the first sample at or after the continuous band entry ``crossing``: in
+    ``[crossing, crossing + TS)`` (an off-by-one sample, the last one outside, would be below)."""
+    return crossing - 1e-9 <= t_settle < crossing + TS
+
+
 def _result(
     t: np.ndarray,
     v_dc: np.ndarray,
@@ -66,7 +72,7 @@ def test_settling_time_of_first_order_response() -> None:
     t = np.arange(0, 0.2 + TS / 2, TS)
     y = 1.0 - np.exp(-t / tau)
     expected = tau * math.log(1 / 0.02)  # |y - 1| = exp(-t/tau) <= 0.02
-    assert settling_time(t, y, 1.0, 0.02) == pytest.approx(expected, abs=TS)
+    assert _first_sample_after(settling_time(t, y, 1.0, 0.02), expected)
 
 
 def test_settling_time_uses_last_exit_and_window() -> None:
@@ -74,10 +80,11 @@ def test_settling_time_uses_last_exit_and_window() -> None:
     y = np.ones_like(t)
     assert settling_time(t, y, 1.0, 0.01) == 0.0
     y[(t > 0.5) & (t < 0.6)] = 2.0  # a late excursion: settling is after it
-    assert settling_time(t, y, 1.0, 0.01) == pytest.approx(0.6, abs=1.5 * TS)
+    first_in = float(t[t >= 0.6][0])  # the first sample back inside the band
+    assert settling_time(t, y, 1.0, 0.01) == first_in
     # measured from t_start within a window
     assert settling_time(t, y, 1.0, 0.01, t_start=0.4, t_end=1.0) == pytest.approx(
-        0.2, abs=1.5 * TS
+        first_in - 0.4, abs=1e-12
     )
     assert settling_time(t, y, 1.0, 0.01, t_start=0.7) == 0.0
     y[-1] = 1.5
@@ -146,7 +153,7 @@ def test_first_order_response_properties(initial: float, step: float, tau: float
     band = 0.02 * abs(step)
     assert overshoot(t, y, initial, target) == pytest.approx(0.0, abs=1e-12)
     assert undershoot(t, y, initial, target) == pytest.approx(0.0, abs=1e-12)
-    assert settling_time(t, y, target, band) == pytest.approx(tau * math.log(50), abs=1.01 * TS)
+    assert _first_sample_after(settling_time(t, y, target, band), tau * math.log(50))
 
 
 # ----------------------------------------------------------------------------- transients
@@ -158,7 +165,7 @@ def test_transient_metrics_of_a_reference_step() -> None:
     res = _result(t, v, ref)
     tr = transient_metrics(res, 0.2, 0.4, "v_dc", band=4.0)
     assert (tr.initial, tr.target) == (1000.0, 800.0)
-    assert tr.settling_time == pytest.approx(tau * math.log(50), abs=TS)
+    assert _first_sample_after(tr.settling_time, tau * math.log(50))
     assert tr.overshoot == 0.0
     assert tr.iae == pytest.approx(200 * tau, rel=1e-3)
     assert tr.peak_error == pytest.approx(200.0)
@@ -195,7 +202,7 @@ def test_summary_events_and_headline_numbers() -> None:
     assert s["final_r_est"] == 150.0 and s["final_r_load"] == 100.0
     assert [step["t"] for step in s["steps"]] == pytest.approx([0.0, 0.1, 0.15, 0.2])
     start = s["steps"][0]["v_dc"]
-    assert start["settling_time"] == pytest.approx(0.01, abs=1.5 * TS)
+    assert start["settling_time"] == float(t[t >= 0.01][0])  # first sample at 1000 V
     assert start["initial"] == 900.0 and start["target"] == 1000.0
     assert s["steps"][3]["q"]["settling_time"] == 0.0
 
