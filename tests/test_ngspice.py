@@ -17,6 +17,7 @@ import pytest
 
 from pwmrect import paper_plant
 from pwmrect.errors import PwmrectError
+from pwmrect.frames import THETA0
 from pwmrect.modulation.pwm import gate_edges
 from pwmrect.plant.averaged import open_loop_steady_state
 from pwmrect.validate import ngspice as ng
@@ -99,7 +100,7 @@ def test_pwl_edges_are_the_modulators_edges(kind: str, op_1000_100: ng.Operating
     op = op_1000_100
     t_end = 5e-3
     d_d, d_q = op.duty
-    edges, states = gate_edges(kind, d_d, d_q, W, -0.5 * math.pi, 10e3, t_end)
+    edges, states = gate_edges(kind, d_d, d_q, W, THETA0, 10e3, t_end)
     e2, s2 = ng.modulator_edges(kind, op, PLANT, 10e3, t_end)
     np.testing.assert_array_equal(edges, e2)
     np.testing.assert_array_equal(states, s2)
@@ -230,11 +231,11 @@ def test_quick_validation_through_real_ngspice(tmp_path: Path) -> None:
     assert payload["all_targets_met"] is True and payload["misses"] == []
     (point,) = payload["points"]
     err = point["errors"]["switching"]
-    # the circuit is the same: far inside the targets (measured ~2e-7, 2e-6, 4e-6, 1e-6)
+    # the circuit is the same: far inside the targets (measured 6e-7, 2e-6, 5e-6, 5e-7)
     assert abs(err["v_dc"]) < 1e-5
     assert abs(err["p"]) < 5e-5
     assert abs(err["q_over_s"]) < 1e-4
-    assert abs(err["thd_sw"]) < 0.01
+    assert abs(err["thd_sw"]) < 1e-4
     assert point["metrics"]["ngspice"]["v_dc"] == pytest.approx(1000.0, rel=1e-4)
     assert point["timings"]["ngspice"] > 0.0 and point["timings"]["switching"] > 0.0
     md = (out / "validation.md").read_text()

@@ -14,13 +14,13 @@ import pytest
 from pwmrect import InitialState, References, SimOptions, StepProfile, paper_plant, simulate
 from pwmrect.control.open_loop import OpenLoop
 from pwmrect.errors import ParameterError
+from pwmrect.frames import THETA0
 from pwmrect.modulation.pwm import SPWM, SVPWM, gate_edges, leg_duty
 from pwmrect.plant.switching import SwitchingOptions
 
-W = 2.0 * math.pi * 60.0
+W = paper_plant().grid.omega
 FC = 10e3
 TC = 1.0 / FC
-THETA0 = -0.5 * math.pi
 CODES = {"svpwm": SVPWM, "spwm": SPWM}
 
 
@@ -58,8 +58,10 @@ def test_fundamental_equals_commanded_duty_in_the_linear_range(kind: str, angle:
     for mag in (0.3, radius):
         d_d, d_q = mag * math.cos(angle), mag * math.sin(angle)
         f_d, f_q = _fundamental(kind, d_d, d_q)
-        # measured ~1e-8 (natural sampling has no baseband error for a rotating reference)
-        assert abs(f_d - d_d) < 1e-6 and abs(f_q - d_q) < 1e-6, (f_d, f_q, d_d, d_q)
+        # natural sampling has no baseband error for a rotating reference; what is left is the
+        # crossings' 1e-12 s, < 4e-8 of duty per period (test below), twice that in a Fourier
+        # coefficient: bound 1e-7, measured 8e-9
+        assert abs(f_d - d_d) < 1e-7 and abs(f_q - d_q) < 1e-7, (f_d, f_q, d_d, d_q)
 
 
 def test_svpwm_is_linear_up_to_one_over_sqrt3_and_not_beyond() -> None:
@@ -143,8 +145,7 @@ def test_dead_time_gates() -> None:
         np.testing.assert_allclose(on_up - off_lo[: on_up.size], td, atol=1e-12)
         np.testing.assert_allclose(on_lo - off_up[: on_lo.size], td, atol=1e-12)
     # the ideal edges are the no-dead-time edges
-    ideal = np.sort(np.concatenate([t0[1:]]))
-    assert np.all(np.isin(np.round(ideal, 13), np.round(t, 13)))
+    assert np.all(np.isin(np.round(t0[1:], 13), np.round(t, 13)))
 
 
 def test_plant_uses_the_gate_edges() -> None:

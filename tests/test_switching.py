@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq, fsolve
+from scipy.optimize import fsolve
 
 from pwmrect import (
     Environment,
@@ -17,10 +17,11 @@ from pwmrect import (
     paper_plant,
     simulate,
 )
-from pwmrect.control.open_loop import OpenLoop
+from pwmrect.control.open_loop import OpenLoop, open_loop_duty
 from pwmrect.metrics import grid_voltages, switching_report
 from pwmrect.plant.averaged import open_loop_steady_state
-from pwmrect.plant.switching import SwitchingOptions
+from pwmrect.plant.switching import EVENT_TOLERANCE, SwitchingOptions
+from pwmrect.validate.ngspice import operating_point
 
 PLANT = paper_plant()
 E = PLANT.grid.voltage_peak
@@ -33,17 +34,10 @@ SQRT3E = math.sqrt(3.0) * E
 
 
 def unity_pf_point(v_dc: float, load: float) -> tuple[float, float]:
-    """(m, delta [deg]) where the averaged model settles at ``v_dc`` with i_q ~ 0."""
-    p = v_dc * v_dc / load
-    i_d = (E - math.sqrt(E * E - 4.0 * R_L * p / 1.5)) / (2.0 * R_L)
-    delta = math.degrees(math.atan2(-W * L * i_d, E - R_L * i_d))
-    m = brentq(
-        lambda m: open_loop_steady_state(PLANT, m, delta, load)[2] - v_dc,
-        0.05,
-        2.0 / math.sqrt(3.0),
-        xtol=1e-14,
-    )
-    return m, delta
+    """(m, delta [deg]) where the averaged model settles at ``v_dc`` with i_q ~ 0 (the point
+    of the ngspice validation, :func:`pwmrect.validate.ngspice.operating_point`)."""
+    op = operating_point(PLANT, v_dc, load)
+    return op.modulation_index, op.angle_deg
 
 
 def run_open_loop(
@@ -79,10 +73,11 @@ def test_switching_agrees_with_the_averaged_model(
 
     Tolerances: what the averaged model leaves out is second order in the switching ripple,
     the ripple's resistive loss ``3 r I_ripple,rms^2`` (about 5 mW, 2e-6 of P at 800 V) and the
-    correlation of ripple and switching functions, plus the modulator's baseband error (< 1e-6
-    of the duty, test_pwm). Measured: v_dc within 5e-7, P within 5e-6, Q within 1e-5 of S.
-    The bounds, v_dc 1e-5, P 1e-4 and Q 1e-4 of S, hold these with a margin of 10 or more
-    while being 5 (v_dc, P) to 30 (Q) times tighter than the ngspice targets of issue 4.
+    correlation of ripple and switching functions, plus the modulator's baseband error (< 1e-7
+    of the duty, test_pwm). Measured: v_dc within 5e-7, P within 5e-6 (1.6e-5 on the samples),
+    Q within 3e-5 of S. The bounds, v_dc 1e-5, P 1e-4 and Q 1e-4 of S, hold these with a
+    margin of 4 (Q) to 20 while being 5 (v_dc, P) to 30 (Q) times tighter than the ngspice
+    targets of issue 4.
     """
     m, delta = unity_pf_point(v_dc, load)
     i_d, i_q, v0 = open_loop_steady_state(PLANT, m, delta, load)
@@ -159,8 +154,7 @@ def test_dead_time_lowers_the_open_loop_voltage_as_the_describing_function_predi
     and its size within 10 % (the describing function ignores the current's zero crossings,
     where the pole error changes sign inside a carrier period)."""
     m, delta = unity_pf_point(800.0, 200.0)
-    dd = 0.5 * m * math.cos(math.radians(delta))
-    dq = 0.5 * m * math.sin(math.radians(delta))
+    dd, dq = open_loop_duty(m, delta)
     x_ideal = open_loop_steady_state(PLANT, m, delta, 200.0)
     shifts = []
     for td in (1e-6, 2e-6):
@@ -199,8 +193,8 @@ def test_dead_time_lowers_the_open_loop_voltage_as_the_describing_function_predi
 def test_edge_resolution_error() -> None:
     """The gate edges are integration points (exact to 1e-12 s, test_pwm), so the only error
     left is RK4's between edges: against a reference with max_step 1/40 as long the 1e-5 s
-    default differs by < 1e-7 A, 1e-7 V after 20 ms (measured ~1e-9, the reference's own
-    rounding). A 1e-7 A error equals shifting one edge by 1e-7 A / (v_dc/(1.5 L)) ~ 2e-12 s."""
+    default differs by < 1e-9 A, 1e-9 V over 20 ms (measured 3.5e-11). A 1e-9 A error equals
+    shifting one edge by 1e-9 A / (v_dc/(1.5 L)) ~ 2e-14 s."""
     m, delta = unity_pf_point(1000.0, 100.0)
     i_d, i_q, v0 = open_loop_steady_state(PLANT, m, delta, 100.0)
     init = InitialState(i_d=i_d, i_q=i_q, v_dc=v0)
@@ -209,16 +203,16 @@ def test_edge_resolution_error() -> None:
         for h in (1e-5, 2.5e-7)
     }
     a, b = runs[1e-5], runs[2.5e-7]
-    assert np.max(np.abs(a.i_d - b.i_d)) < 1e-7
-    assert np.max(np.abs(a.i_q - b.i_q)) < 1e-7
-    assert np.max(np.abs(a.v_dc - b.v_dc)) < 1e-7
+    assert np.max(np.abs(a.i_d - b.i_d)) < 1e-9
+    assert np.max(np.abs(a.i_q - b.i_q)) < 1e-9
+    assert np.max(np.abs(a.v_dc - b.v_dc)) < 1e-9
 
 
 def test_diode_events_are_located() -> None:
     """Diode-bridge commutations (a leg's current reaching zero, an open leg's diode turning on)
-    are located inside the RK4 steps: the instants agree between max_step 1e-5 and 1e-6 s to
-    < 1e-9 s, and at every turn-on the floating pole of the leg is on a rail to < 1e-9 s of
-    its slew."""
+    are located inside the RK4 steps (to EVENT_TOLERANCE, 1e-11 s): the instants agree between
+    max_step 1e-5 and 1e-6 s to < 10 EVENT_TOLERANCE (measured 9e-12 s), and at every turn-on
+    the floating pole of the leg is on a rail to < EVENT_TOLERANCE of its slew."""
     times = {}
     for h in (1e-5, 1e-6):
         res = run_open_loop(
@@ -242,21 +236,22 @@ def test_diode_events_are_located() -> None:
             for k, name in enumerate(("v_pole_a", "v_pole_b", "v_pole_c")):
                 rows = np.searchsorted(t, on[k])
                 # the open leg's floating pole (recorded over the step ending at the event)
-                # reaches a rail there: within 1e-9 s of its slew, E w
+                # reaches a rail there: within EVENT_TOLERANCE of its slew, E w
                 pole, v = w[name][rows], w["v_dc"][rows]
                 gap = np.minimum(np.abs(pole - v), np.abs(pole))
-                assert np.max(gap) / (E * W) < 1e-9
+                assert np.max(gap) / (E * W) < EVENT_TOLERANCE
     for j in range(2):
         for k in range(3):
             x, y = times[1e-5][j][k], times[1e-6][j][k]
             assert x.size == y.size and x.size >= 5
-            assert np.max(np.abs(x - y)) < 1e-9
+            assert np.max(np.abs(x - y)) < 10.0 * EVENT_TOLERANCE
 
 
 # ----------------------------------------------------------------------------- energy
 def test_power_balance_with_device_resistances() -> None:
     """Energy from the grid = r and device conduction losses + load + change of the energy in
-    L and C, over two grid cycles with dead time (diode intervals) and R_on = 50 mOhm."""
+    L and C, over two grid cycles with dead time (diode intervals) and R_on = 50 mOhm, to 1e-7
+    of the grid's energy (measured 4.5e-9: the trapezoid rule on the recorded steps)."""
     m, delta = unity_pf_point(800.0, 200.0)
     i_d, i_q, v0 = open_loop_steady_state(PLANT, m, delta, 200.0)
     r_on = 0.05
@@ -287,7 +282,7 @@ def test_power_balance_with_device_resistances() -> None:
     load = integral(v * v / 200.0)
     stored = 0.5 * L * (np.sum(i[-1] ** 2) - np.sum(i[0] ** 2)) + 0.5 * C * (v[-1] ** 2 - v[0] ** 2)
     assert losses > 0.0
-    assert abs(grid - losses - load - stored) <= 1e-6 * grid, (grid, losses, load, stored)
+    assert abs(grid - losses - load - stored) <= 1e-7 * grid, (grid, losses, load, stored)
 
 
 # ----------------------------------------------------------------------------- recording
