@@ -38,6 +38,7 @@ from pwmrect.control.references import (
     prefilter2_advance,
 )
 from pwmrect.control.registry import build_controller
+from pwmrect.metrics import settling_time
 from pwmrect.sim.result import Result
 
 PLANT = paper_plant()
@@ -69,15 +70,9 @@ def runs() -> dict[str, tuple[Result, object]]:
 def settle_time(
     res: Result, signal: np.ndarray, t0: float, t1: float, ref: float, band: float
 ) -> float:
-    """Time after t0 of the last sample in [t0, t1) outside ``ref +- band`` (0 if none)."""
-    w = (res.t >= t0) & (res.t < t1)
-    t, y = res.t[w], signal[w]
-    out = np.nonzero(np.abs(y - ref) > band)[0]
-    if out.size == 0:
-        return 0.0
-    if out[-1] + 1 >= t.size:
-        return math.inf
-    return float(t[out[-1] + 1] - t0)
+    """:func:`pwmrect.metrics.settling_time` over the samples of [t0, t1): time after t0 of the
+    first sample after the last one outside ``ref +- band`` (0 if none, inf if never back)."""
+    return settling_time(res.t, signal, ref, band, t0, t1 - 0.5 * res.ts)
 
 
 ALL = ["bsc", "bsc-unknown-load-step", "adaptive", "load-id"]
@@ -88,9 +83,8 @@ ADAPTIVE = ["adaptive", "load-id"]
 def test_within_limits_at_every_step(runs, name):
     res, _ = runs[name]
     assert res.saturated_count == 0, "the modulator clipped the commanded duty"
-    d_cmd = np.hypot(res.d_d_command, res.d_q_command)
-    assert d_cmd.max() <= D_MAX * (1.0 + 1e-12)
-    assert np.hypot(res.i_d, res.i_q).max() <= I_MAX
+    assert res.duty_magnitude.max() <= D_MAX * (1.0 + 1e-12)
+    assert res.current_magnitude.max() <= I_MAX
     assert np.all(np.isfinite(res.v_dc))
 
 
@@ -249,8 +243,7 @@ def _tuning_function_lyapunov(ts: float) -> tuple[np.ndarray, np.ndarray]:
     env = Environment(load_resistance=StepProfile(200.0, ((0.4, 100.0),), "load.resistance"))
     refs = References(v_dc=StepProfile.constant(1000.0))
     res = simulate(PLANT, ctrl, refs, SimOptions(t_end=0.6, ts=ts), env)
-    e_d, r = PLANT.grid.e_d, PLANT.filter.resistance
-    p_net = 1.5 * (e_d * res.i_d - r * (res.i_d**2 + res.i_q**2))
+    p_net = res.p - 1.5 * PLANT.filter.resistance * res.current_magnitude**2  # P_net of W
     z1 = res.internals["z1"]
     z2 = p_net - res.internals["p_virtual"]
     theta_tilde = 1.0 / res.r_load - 1.0 / res.internals["r_est"]
