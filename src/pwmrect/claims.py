@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .bounds import transition_time_bound
+from .metrics import events as metrics_events
 from .metrics import settling_time
 
 if TYPE_CHECKING:
@@ -70,6 +71,9 @@ Q_BAND_REL = 0.02
 R_BAND_REL = 0.02
 #: steady-state errors are means over the last this many seconds of a run [s]
 STEADY_WINDOW = 0.1
+#: (paper-mode run, practical-mode run) the claims on each controller are measured on
+BSC = ("paper-bsc", "practical-bsc")
+ADAPTIVE = ("paper-adaptive-code", "practical-adaptive")
 
 
 # ----------------------------------------------------------------------------- measurements
@@ -97,13 +101,18 @@ class Transient:
         return asdict(self)
 
 
-def _window(result: Result, t0: float, t1: float) -> slice:
-    return result.window(t0, t1)
+def _peaks(result: Result, sl: slice) -> dict[str, Any]:
+    """Peak commanded |D_dq|, peak |i_dq| and the clipped samples over the window ``sl``."""
+    return {
+        "peak_duty": float(np.max(result.duty_magnitude[sl])),
+        "peak_current": float(np.max(result.current_magnitude[sl])),
+        "saturated_samples": int(np.count_nonzero(result.saturated[sl])),
+    }
 
 
 def voltage_transient(result: Result, name: str, t0: float, t1: float) -> Transient:
     """v_dc transient over ``[t0, t1]`` (see the module docstring for the definitions)."""
-    sl = _window(result, t0, t1)
+    sl = result.window(t0, t1)
     t, v = result.t[sl], result.v_dc[sl]
     target = float(result.v_dc_ref[sl][-1])
     initial = float(v[0])
@@ -131,16 +140,14 @@ def voltage_transient(result: Result, name: str, t0: float, t1: float) -> Transi
         settling_1v=settling_time(t, v, target, V_BAND_ABS, t0, float(t[-1])),
         overshoot=over,
         undershoot=under,
-        peak_duty=float(np.max(result.duty_magnitude[sl])),
-        peak_current=float(np.max(result.current_magnitude[sl])),
-        saturated_samples=int(np.count_nonzero(result.saturated[sl])),
+        **_peaks(result, sl),
     )
 
 
 def load_step_transient(result: Result, t0: float, t1: float) -> Transient:
     """v_dc after a load step: dip [V] (as undershoot), recovery to +-1 V and to +-0.1 V."""
     tr = voltage_transient(result, "load_step", t0, t1)
-    sl = _window(result, t0, t1)
+    sl = result.window(t0, t1)
     t, v = result.t[sl], result.v_dc[sl]
     tr.undershoot = max(float(np.max(tr.target - v)), 0.0)
     tr.overshoot = max(float(np.max(v - tr.target)), 0.0)
@@ -151,15 +158,14 @@ def load_step_transient(result: Result, t0: float, t1: float) -> Transient:
 
 def q_transient(result: Result, t0: float, t1: float) -> Transient:
     """Physical Q transient [var] over ``[t0, t1]``; overshoot in % of the step."""
-    sl = _window(result, t0, t1)
+    sl = result.window(t0, t1)
     t, q = result.t[sl], result.q[sl]
     target = float(result.q_ref[sl][-1])
-    initial = float(result.q_ref[max(sl.start - 1, 0)])
-    step = target - initial
+    k_before = max(sl.start - 1, 0)
+    step = target - float(result.q_ref[k_before])
     band = Q_BAND_REL * abs(step) if step != 0.0 else 0.02 * 10e3
     sign = 1.0 if step >= 0.0 else -1.0
     over = max(float(np.max(sign * (q - target))), 0.0)
-    k_before = max(sl.start - 1, 0)
     err_before = float(result.q[k_before] - result.q_ref[k_before])
     added = max(over - max(sign * err_before, 0.0), 0.0)
     v = result.v_dc[sl]
@@ -173,9 +179,7 @@ def q_transient(result: Result, t0: float, t1: float) -> Transient:
         settling_1v=math.nan,
         overshoot=100.0 * over / abs(step) if step else math.nan,
         undershoot=math.nan,
-        peak_duty=float(np.max(result.duty_magnitude[sl])),
-        peak_current=float(np.max(result.current_magnitude[sl])),
-        saturated_samples=int(np.count_nonzero(result.saturated[sl])),
+        **_peaks(result, sl),
         extra={
             "v_dc_disturbance": float(np.max(np.abs(v - result.v_dc_ref[sl]))),
             "error_before": err_before,
@@ -190,18 +194,17 @@ def r_est_tracking(result: Result, t_step: float, t1: float) -> dict[str, float]
     if "r_est" not in result.internals:
         return {}
     r_est = result.internals["r_est"]
-    t = result.t
-    k = int(np.searchsorted(t, t_step - 1e-12))
+    sl = result.window(t_step, t1)
+    k = sl.start
     before = float(r_est[k - 1]) if k > 0 else math.nan
     r_before = float(result.r_load[k - 1]) if k > 0 else math.nan
-    sl = _window(result, t_step, t1)
     r_true = float(result.r_load[sl][-1])
     end = float(r_est[sl][-1])
     within = np.abs(r_est[sl] - r_true) <= R_BAND_REL * r_true
     t_in = math.inf
     if within[-1]:
         outside = np.flatnonzero(~within)
-        t_in = 0.0 if outside.size == 0 else float(t[sl][outside[-1] + 1] - t_step)
+        t_in = 0.0 if outside.size == 0 else float(result.t[sl][outside[-1] + 1] - t_step)
     finite = r_est[np.isfinite(r_est)]
     return {
         "r_before": r_before,
@@ -217,16 +220,9 @@ def r_est_tracking(result: Result, t_step: float, t1: float) -> dict[str, float]
 
 
 def events(result: Result) -> list[tuple[float, str]]:
-    """``(time, cause)`` of the start-up and every reference or load step."""
-    out = [(0.0, "start")]
-    for name, x in (
-        ("vdc_ref", result.v_dc_ref),
-        ("q_ref", result.q_ref),
-        ("r_load", result.r_load),
-    ):
-        for k in np.flatnonzero(np.diff(x) != 0.0) + 1:
-            out.append((float(result.t[k]), name))
-    return sorted(out)
+    """``(time, cause)`` of the start-up and every reference or load step, one entry per cause
+    (:func:`pwmrect.metrics.events`, by time)."""
+    return sorted((float(result.t[k]), c) for k, causes in metrics_events(result) for c in causes)
 
 
 def _add_bound(tr: Transient, result: Result, plant: PlantParams) -> None:
@@ -285,7 +281,7 @@ def analyse(
     if steps and steps[0] - 0.05 >= 0.0 and steps[0] <= t_last:
         pre = result.window(steps[0] - 0.05, steps[0] - result.ts)
         out["p_before_ref_step"] = float(np.mean(result.p[pre]))
-    tail = result.window(float(result.t[-1]) - STEADY_WINDOW, float(result.t[-1]))
+    tail = result.window(t_last - STEADY_WINDOW, t_last)
     out["steady_v_error"] = float(np.mean(result.v_dc_ref[tail] - result.v_dc[tail]))
     q_ref_end = float(result.q_ref[-1])
     q_err = float(np.mean(result.q_ref[tail] - result.q[tail]))
@@ -327,10 +323,7 @@ def _get(analysis: dict[str, Any] | None, *path: str) -> float | None:
         if not isinstance(node, dict) or key not in node:
             return None
         node = node[key]
-    if node is None:
-        return None
-    value = float(node)
-    return value
+    return None if node is None else float(node)
 
 
 def _about(x: float | None, target: float) -> bool | None:
@@ -357,14 +350,16 @@ def _fmt(x: float | None, unit: str) -> str:
     return f"{x:.4g} {unit}".strip()
 
 
-def _actuation(analysis: dict[str, Any] | None, transient: str | None, plant_current: float) -> str:
+def _scope(analysis: dict[str, Any] | None, transient: str | None) -> dict[str, Any]:
+    """The analysis of one transient (``None``: of the whole run); ``{}`` when not measured."""
     if analysis is None:
-        return "n/a"
-    if transient is None:
-        d, i = analysis.get("peak_duty"), analysis.get("peak_current")
-    else:
-        tr = analysis["transients"].get(transient, {})
-        d, i = tr.get("peak_duty"), tr.get("peak_current")
+        return {}
+    return analysis if transient is None else analysis["transients"].get(transient, {})
+
+
+def _actuation(analysis: dict[str, Any] | None, transient: str | None, plant_current: float) -> str:
+    sc = _scope(analysis, transient)
+    d, i = sc.get("peak_duty"), sc.get("peak_current")
     if d is None or i is None:
         return "n/a"
     feasible = d <= DUTY_LIMIT and i <= plant_current
@@ -377,13 +372,8 @@ def _actuation(analysis: dict[str, Any] | None, transient: str | None, plant_cur
 
 
 def _feasible(analysis: dict[str, Any] | None, transient: str | None, current_limit: float) -> bool:
-    if analysis is None:
-        return False
-    if transient is None:
-        d, i = analysis.get("peak_duty", math.inf), analysis.get("peak_current", math.inf)
-    else:
-        tr = analysis["transients"].get(transient, {})
-        d, i = tr.get("peak_duty", math.inf), tr.get("peak_current", math.inf)
+    sc = _scope(analysis, transient)
+    d, i = sc.get("peak_duty", math.inf), sc.get("peak_current", math.inf)
     return bool(d <= DUTY_LIMIT and i <= current_limit)
 
 
@@ -394,8 +384,6 @@ def _verdict(
     artifact_reason: str,
     fail_reason: str,
 ) -> tuple[str, str]:
-    if paper_ok is None:
-        return "not reproduced", fail_reason
     if not paper_ok:
         return "not reproduced", fail_reason
     if feasible:
@@ -446,6 +434,10 @@ def build_claims(
         t = a["transients"][tr]
         return f"|D| up to {t['peak_duty']:.3g} and |i| up to {t['peak_current']:.3g} A"
 
+    def measured(runs: tuple[str, str], *path: str) -> tuple[float | None, float | None]:
+        """The same quantity in the paper-mode and in the practical-mode run."""
+        return _get(analyses.get(runs[0]), *path), _get(analyses.get(runs[1]), *path)
+
     claims: list[Claim] = []
 
     def add(
@@ -454,31 +446,28 @@ def build_claims(
         quantity: str,
         paper_value: str,
         unit: str,
-        paper_run: str,
-        practical_run: str,
+        runs: tuple[str, str],
         mp: float | None,
         mx: float | None,
         pred: Any,
         transient: str | None,
         artifact_reason: str,
         fail_reason: str,
-    ) -> None:
+    ) -> Claim:
+        paper_run, practical_run = runs
         a_paper = analyses.get(paper_run)
         ok_p = pred(mp)
         ok_x = pred(mx)
         feasible = _feasible(a_paper, transient, i_lim)
         verdict, reason = _verdict(ok_p, ok_x, feasible, artifact_reason, fail_reason)
-        if verdict.startswith("artifact of") and a_paper is not None:
-            peaks = a_paper if transient is None else a_paper["transients"].get(transient, {})
-            if "peak_duty" in peaks and "peak_current" in peaks:
-                verdict += (
-                    f" (peak duty {peaks['peak_duty']:.3g}, peak current "
-                    f"{peaks['peak_current']:.3g} A)"
-                )
-        a_x = analyses.get(practical_run)
-        if transient in ("start", "ref_step") and a_x is not None:
-            tr_x = a_x["transients"].get(transient, {})
-            if "bound" in tr_x:
+        peaks = _scope(a_paper, transient)
+        if verdict.startswith("artifact of") and "peak_duty" in peaks and "peak_current" in peaks:
+            verdict += (
+                f" (peak duty {peaks['peak_duty']:.3g}, peak current {peaks['peak_current']:.3g} A)"
+            )
+        if transient in ("start", "ref_step"):
+            tr_x = _scope(analyses.get(practical_run), transient)
+            if not math.isnan(tr_x.get("bound", math.nan)):
                 reason = (
                     f"{reason}; practical mode: 2 % in {_fmt(tr_x['settling_2pct'], 's')}, "
                     f"+-1 V in {_fmt(tr_x['settling_1v'], 's')} against a physical lower bound "
@@ -488,37 +477,35 @@ def build_claims(
             reason = f"{reason} (paper run: {st(paper_run)})"
         if st(practical_run) != "ok":
             reason = f"{reason} (practical run: {st(practical_run)})"
-        claims.append(
-            Claim(
-                id=cid,
-                text=text,
-                where="section VI",
-                quantity=quantity,
-                paper_value=paper_value,
-                unit=unit,
-                paper_run=paper_run,
-                practical_run=practical_run,
-                measured_paper=mp,
-                measured_practical=mx,
-                paper_matches=ok_p,
-                practical_matches=ok_x,
-                actuation_paper=_actuation(a_paper, transient, i_lim),
-                verdict=verdict,
-                reason=reason,
-            )
+        claim = Claim(
+            id=cid,
+            text=text,
+            where="section VI",
+            quantity=quantity,
+            paper_value=paper_value,
+            unit=unit,
+            paper_run=paper_run,
+            practical_run=practical_run,
+            measured_paper=mp,
+            measured_practical=mx,
+            paper_matches=ok_p,
+            practical_matches=ok_x,
+            actuation_paper=_actuation(a_paper, transient, i_lim),
+            verdict=verdict,
+            reason=reason,
         )
+        claims.append(claim)
+        return claim
 
     # --- BSC start-up
-    mp = _get(pb, "transients", "start", "settling_2pct")
-    mx = _get(xb, "transients", "start", "settling_2pct")
+    mp, mx = measured(BSC, "transients", "start", "settling_2pct")
     add(
         "bsc_start_settling",
         "BSC: the system then settles out in about 0.05 sec (start from 0 V)",
         "settling time of v_dc to 2 % of 1000 V after t = 0",
         "~0.05 s",
         "s",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: _about(x, 0.05),
@@ -531,16 +518,14 @@ def build_claims(
         "eigenvalues -500 +- 1j 1/s, so nothing in the printed law gives 0.05 s; practical "
         "mode starts from the 539 V precharge at the current limit",
     )
-    mp = _get(pb, "transients", "start", "overshoot")
-    mx = _get(xb, "transients", "start", "overshoot")
+    mp, mx = measured(BSC, "transients", "start", "overshoot")
     add(
         "bsc_start_overshoot",
         "BSC: a little jump of about 10V higher than the reference of 1000V at the start",
         "overshoot of v_dc above 1000 V after t = 0",
         "~10 V",
         "V",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: _about(x, 10.0),
@@ -551,17 +536,15 @@ def build_claims(
         "(eigenvalues -500 +- 1j), which does not overshoot",
     )
     # --- operating point
-    mp = _get(pb, "p_before_ref_step")
-    mx = _get(xb, "p_before_ref_step")
-    add(
+    mp, mx = measured(BSC, "p_before_ref_step")
+    power = add(
         "operating_power",
         "A 5kW system (Table I: active power P = 5 kW)",
         "mean physical grid power 1.5 (e_d i_d + e_q i_q) over the 50 ms before the v_dc* "
         "step (1000 V, 200 ohm)",
         "~5 kW",
         "W",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: None if x is None else abs(x - 5000.0) <= 0.02 * 5000.0,
@@ -569,24 +552,22 @@ def build_claims(
         "steady state",
         "the steady-state power does not match",
     )
-    claims[-1].where = "Table I and abstract"
-    claims[-1].reason = (
+    power.where = "Table I and abstract"
+    power.reason = (
         "1000 V on 200 ohm is 5000 W; the paper's P (eq:Power_active, no factor 1.5) is "
         f"2/3 of it, so Table I's 5 kW is the physical power; paper mode draws {_fmt(mp, 'W')} "
         "(its DC row has no r losses), practical mode "
         f"{_fmt(mx, 'W')} (5000 W + the r losses)"
     )
     # --- BSC reference step
-    mp = _get(pb, "transients", "ref_step", "settling_2pct")
-    mx = _get(xb, "transients", "ref_step", "settling_2pct")
-    add(
+    mp, mx = measured(BSC, "transients", "ref_step", "settling_2pct")
+    step = add(
         "bsc_step_settling",
         "BSC: the controller follows 1000V -> 800V in less than 0.002 sec",
         "settling time of v_dc to 2 % of 800 V after the v_dc* step at 1.25 s",
         "< 0.002 s",
         "s",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: _below(x, 0.002),
@@ -601,21 +582,19 @@ def build_claims(
     pf = analyses.get("paper-bsc-h1e-5")
     fine = _get(pf, "transients", "ref_step", "settling_2pct")
     if fine is not None:
-        claims[-1].reason += (
+        step.reason += (
             f"; with h = 1e-5 s the same step settles in {_fmt(fine, 's')} "
             f"(peak duty {_fmt(_get(pf, 'transients', 'ref_step', 'peak_duty'), '')}): the "
             "paper-mode step time is set by the integration step, not by the rectifier"
         )
-    mp = _get(pb, "transients", "ref_step", "overshoot")
-    mx = _get(xb, "transients", "ref_step", "overshoot")
+    mp, mx = measured(BSC, "transients", "ref_step", "overshoot")
     add(
         "bsc_step_overshoot",
         "BSC also produced no overshoot (1000V -> 800V), but it took about 0.05 sec",
         "excursion of v_dc below 800 V after the step",
         "no overshoot (< 1 V)",
         "V",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: _below(x, V_BAND_ABS),
@@ -628,19 +607,17 @@ def build_claims(
         f"+-1 V: {_fmt(_get(pb, 'transients', 'ref_step', 'settling_1v'), 's')})",
     )
     # --- Q tracking
-    mp = _get(pb, "transients", "q_step", "extra", "overshoot_added_pct")
-    mx = _get(xb, "transients", "q_step", "extra", "overshoot_added_pct")
+    mp, mx = measured(BSC, "transients", "q_step", "extra", "overshoot_added_pct")
     q_raw = _get(pb, "transients", "q_step", "overshoot")
     q_err = _get(pb, "transients", "q_step", "extra", "error_before")
-    add(
+    q_claim = add(
         "bsc_q_overshoot",
         "Q follows Q*: very rapid tracking with almost 0 percentage overshoot",
         "overshoot of Q above 5 kvar after the Q* step at 1.75 s that the step adds to the "
         "error already present before it, % of the step",
         "~0 %",
         "%",
-        "paper-bsc",
-        "practical-bsc",
+        BSC,
         mp,
         mx,
         lambda x: _below(x, 1.0),
@@ -650,22 +627,20 @@ def build_claims(
         f"paper mode overshoots {_fmt(mp, '%')}",
     )
     if q_raw is not None and q_err is not None:
-        claims[-1].reason += (
+        q_claim.reason += (
             f"; Q exceeds Q* by {_fmt(q_raw, '%')} of the step in all, the error of "
             f"{_fmt(q_err, 'var')} left before the step by the start-up at V_o = 0 (where D_q "
             "has no effect), which eq:uq decays only at k_q = 0.2 1/s"
         )
     # --- adaptive start-up
-    mp = _get(pa, "transients", "start", "settling_2pct")
-    mx = _get(xa, "transients", "start", "settling_2pct")
+    mp, mx = measured(ADAPTIVE, "transients", "start", "settling_2pct")
     add(
         "adaptive_start_settling",
         "Adaptive-BSC: about 0.005 sec for perfect reference following at the start",
         "settling time of v_dc to 2 % of 1000 V after t = 0 (law 'code', the paper's)",
         "~0.005 s",
         "s",
-        "paper-adaptive-code",
-        "practical-adaptive",
+        ADAPTIVE,
         mp,
         mx,
         lambda x: _about(x, 0.005),
@@ -675,12 +650,11 @@ def build_claims(
         "estimate barely matters (a_pn xdot_p is small next to the feedback terms); the "
         f"derived law: {st('paper-adaptive-derived')}",
     )
-    over = _get(pa, "transients", "start", "overshoot")
-    under = _get(pa, "transients", "start", "undershoot")
-    mp = None if over is None or under is None else max(over, under)
-    xo = _get(xa, "transients", "start", "overshoot")
-    xu = _get(xa, "transients", "start", "undershoot")
-    mx = None if xo is None or xu is None else max(xo, xu)
+    overs = measured(ADAPTIVE, "transients", "start", "overshoot")
+    unders = measured(ADAPTIVE, "transients", "start", "undershoot")
+    mp, mx = (
+        None if o is None or u is None else max(o, u) for o, u in zip(overs, unders, strict=True)
+    )
     add(
         "adaptive_start_undershoot",
         "Adaptive-BSC start: no undershoot",
@@ -688,8 +662,7 @@ def build_claims(
         "reached after entering the 2 % band (we read 'no undershoot' as neither)",
         "0 (< 1 V)",
         "V",
-        "paper-adaptive-code",
-        "practical-adaptive",
+        ADAPTIVE,
         mp,
         mx,
         lambda x: _below(x, V_BAND_ABS),
@@ -698,16 +671,14 @@ def build_claims(
         f"paper mode excursion {_fmt(mp, 'V')}",
     )
     # --- adaptive reference step
-    mp = _get(pa, "transients", "ref_step", "settling_2pct")
-    mx = _get(xa, "transients", "ref_step", "settling_2pct")
+    mp, mx = measured(ADAPTIVE, "transients", "ref_step", "settling_2pct")
     add(
         "adaptive_step_settling",
         "Adaptive-BSC: 1000V -> 800V in about 0.005 sec",
         "settling time of v_dc to 2 % of 800 V after the step (law 'code')",
         "~0.005 s",
         "s",
-        "paper-adaptive-code",
-        "practical-adaptive",
+        ADAPTIVE,
         mp,
         mx,
         lambda x: _about(x, 0.005),
@@ -717,16 +688,14 @@ def build_claims(
         f"paper mode takes {_fmt(mp, 's')} (+-1 V: "
         f"{_fmt(_get(pa, 'transients', 'ref_step', 'settling_1v'), 's')})",
     )
-    mp = _get(pa, "transients", "ref_step", "overshoot")
-    mx = _get(xa, "transients", "ref_step", "overshoot")
+    mp, mx = measured(ADAPTIVE, "transients", "ref_step", "overshoot")
     add(
         "adaptive_step_overshoot",
         "Adaptive-BSC: 1000V -> 800V with no overshoot",
         "excursion of v_dc below 800 V after the step (law 'code')",
         "no overshoot (< 1 V)",
         "V",
-        "paper-adaptive-code",
-        "practical-adaptive",
+        ADAPTIVE,
         mp,
         mx,
         lambda x: _below(x, V_BAND_ABS),
@@ -754,8 +723,7 @@ def build_claims(
         "settling-time ratio BSC / adaptive (2 % band), the smaller of start-up and v_dc* step",
         "~10",
         "-",
-        "paper-adaptive-code",
-        "practical-adaptive",
+        ADAPTIVE,
         mp,
         mx,
         lambda x: None if x is None else 5.0 <= x <= 20.0,
@@ -779,15 +747,14 @@ def build_claims(
     mp = r_ok(pa)
     mx = r_ok(xl) if xl is not None else r_ok(xa)
     rd = r_ok(pd)
-    add(
+    r_claim = add(
         "r_est_follows_r",
         "The estimation curve (R_est) follows the true load R_l (200 -> 100 ohm at 1 s)",
         "largest |R_est - R| / R just before the load step and at the end of its window, % "
         "(paper: law 'code'; practical: load-identifying design)",
         "follows (< 2 %)",
         "%",
-        "paper-adaptive-code",
-        "practical-load-id" if xl is not None else "practical-adaptive",
+        ("paper-adaptive-code", "practical-load-id" if xl is not None else "practical-adaptive"),
         mp,
         mx,
         lambda x: _below(x, 100.0 * R_BAND_REL),
@@ -806,14 +773,14 @@ def build_claims(
     r0 = _get(ps, "r_est", "r_est_before")
     r1 = _get(ps, "r_est", "r_est_end")
     if r0 is not None and r1 is not None:
-        claims[-1].reason += (
+        r_claim.reason += (
             f"; with gamma = 1e-14 (stable) the derived law's R_est is {_fmt(r0, 'ohm')} just "
             f"before the load step and {_fmt(r1, 'ohm')} 0.25 s after it (true 200 -> 100 ohm, "
             f"a change of {_fmt(abs(r1 - r0), 'ohm')}): it moves while xdot_p is large "
             "(start-up, reference step), not with the load"
         )
     if xl is not None and "r_est" in xl:
-        claims[-1].reason += (
+        r_claim.reason += (
             f"; practical mode's load-identifying design (regressor v_dc^2, nonzero in steady "
             f"state) is within 2 % {_fmt(_get(xl, 'r_est', 't_within_2pct'), 's')} after the step"
         )
