@@ -20,7 +20,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import time
@@ -31,32 +30,18 @@ TARGET_S_PER_S = 0.4
 
 
 def _open_loop_case(v_dc: float, load: float, t_end: float, record: str) -> Any:
-    from pwmrect import (
-        Environment,
-        InitialState,
-        References,
-        SimOptions,
-        StepProfile,
-        paper_plant,
-        simulate,
-    )
-    from pwmrect.control.open_loop import OpenLoop
+    from pwmrect import SimOptions, paper_plant
     from pwmrect.plant.switching import SwitchingOptions
-    from pwmrect.validate.ngspice import operating_point
+    from pwmrect.validate.ngspice import _timed_open_loop_run, operating_point
 
     plant = paper_plant()
     op = operating_point(plant, v_dc, load)
+    sim = SimOptions(t_end=t_end, ts=1e-4, model="switching")
+    opts = SwitchingOptions(record=record)
 
     def run() -> Any:
-        return simulate(
-            plant,
-            OpenLoop(op.modulation_index, op.angle_deg),
-            References(v_dc=StepProfile.constant(v_dc)),
-            SimOptions(t_end=t_end, ts=1e-4, model="switching"),
-            environment=Environment(load_resistance=StepProfile.constant(load)),
-            initial=InitialState(i_d=op.i_d0, i_q=op.i_q0, v_dc=op.v_dc0),
-            switching_options=SwitchingOptions(record=record),
-        )
+        # the validation's open-loop run: OpenLoop(m, delta) from the averaged steady state
+        return _timed_open_loop_run(plant, op, sim, opts)[0]
 
     return run
 
@@ -121,45 +106,41 @@ def main() -> None:
     print(f"worst: {worst:.3f} s per simulated second -> {verdict} the {TARGET_S_PER_S} s target")
 
     # ngspice on the same circuit, same run of the benchmark
+    from pwmrect import paper_plant
+    from pwmrect.io import write_json
+    from pwmrect.validate import ngspice as ng
+
+    plant = paper_plant()
+    op = ng.operating_point(plant, 800.0, 200.0)
+    t_ng = args.ngspice_time
     try:
-        from pwmrect import paper_plant
-        from pwmrect.validate import ngspice as ng
-    except ImportError as exc:  # pragma: no cover - the validator is a separate module
+        ng_run = ng.run_ngspice_open_loop(plant, op, t_ng)
+    except Exception as exc:  # noqa: BLE001 - report any failure of the external tool
         print(f"ngspice comparison skipped: {exc}")
     else:
-        plant = paper_plant()
-        op = ng.operating_point(plant, 800.0, 200.0)
-        t_ng = args.ngspice_time
-        try:
-            ng_run = ng.run_ngspice_open_loop(plant, op, t_ng)
-        except Exception as exc:  # noqa: BLE001 - report any failure of the external tool
-            print(f"ngspice comparison skipped: {exc}")
-        else:
-            settings = ng.NgspiceSettings()
-            walls = []
-            for _ in range(args.runs):
-                pw = ng.run_switching(plant, op, t_ng, (0.0, t_ng), settings=settings)
-                walls.append(pw.wall_time)
-            pw_wall = statistics.median(walls)
-            ratio = ng_run.wall_time / pw_wall if pw_wall > 0 else math.inf
-            out["ngspice"] = {
-                "t_end": t_ng,
-                "ngspice_wall": ng_run.wall_time,
-                "ngspice_per_s": ng_run.wall_time / t_ng,
-                "pwmrect_wall": pw_wall,
-                "pwmrect_per_s": pw_wall / t_ng,
-                "ratio_ngspice_over_pwmrect": ratio,
-                "ngspice_points": int(ng_run.t.size),
-            }
-            print(
-                f"ngspice, same circuit (800 V 200 ohm, {t_ng:g} s, every step recorded): "
-                f"{ng_run.wall_time:.2f} s ({ng_run.wall_time / t_ng:.1f} s per sim s); "
-                f"pwmrect switching: {pw_wall:.3f} s ({pw_wall / t_ng:.3f} s per sim s); "
-                f"ratio ngspice / pwmrect = {ratio:.0f}"
-            )
+        walls = []
+        for _ in range(args.runs):
+            pw = ng.run_switching(plant, op, t_ng, (0.0, t_ng))
+            walls.append(pw.wall_time)
+        pw_wall = statistics.median(walls)
+        ratio = ng_run.wall_time / pw_wall if pw_wall > 0 else math.inf
+        out["ngspice"] = {
+            "t_end": t_ng,
+            "ngspice_wall": ng_run.wall_time,
+            "ngspice_per_s": ng_run.wall_time / t_ng,
+            "pwmrect_wall": pw_wall,
+            "pwmrect_per_s": pw_wall / t_ng,
+            "ratio_ngspice_over_pwmrect": ratio,
+            "ngspice_points": int(ng_run.t.size),
+        }
+        print(
+            f"ngspice, same circuit (800 V 200 ohm, {t_ng:g} s, every step recorded): "
+            f"{ng_run.wall_time:.2f} s ({ng_run.wall_time / t_ng:.1f} s per sim s); "
+            f"pwmrect switching: {pw_wall:.3f} s ({pw_wall / t_ng:.3f} s per sim s); "
+            f"ratio ngspice / pwmrect = {ratio:.0f}"
+        )
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(out, fh, indent=2)
+        write_json(args.json, out)
 
 
 if __name__ == "__main__":
