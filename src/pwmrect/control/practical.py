@@ -102,6 +102,7 @@ from .base import Controller, FloatArray
 from .kinds import ControllerKind
 from .layout import M_E_D, M_E_Q, M_I_D, M_I_Q, M_OMEGA, M_SATURATED, M_V_DC, R_Q, R_V_DC
 from .references import (
+    clamp,
     modulation_max_id,
     prefilter2_accel,
     prefilter2_advance,
@@ -189,15 +190,6 @@ MODE_TUNING = 2
 
 
 @jit
-def _clamp(v: float, lo: float, hi: float) -> float:
-    if v < lo:
-        return lo
-    if v > hi:
-        return hi
-    return v
-
-
-@jit
 def _project(theta: float, rate: float, lo: float, hi: float) -> float:
     """Projection of the update ``rate`` onto the interval [lo, hi] (zero if pushing outward)."""
     if theta >= hi and rate > 0.0:
@@ -247,10 +239,10 @@ def practical_core(
     # raw targets held over the coming interval
     x_target = ref[R_V_DC] * ref[R_V_DC]
     iq_cap = p[P_QFRAC] * i_max
-    iq_target = _clamp(-ref[R_Q] / (1.5 * e_d), -iq_cap, iq_cap)
+    iq_target = clamp(-ref[R_Q] / (1.5 * e_d), -iq_cap, iq_cap)
     v_boost = SQRT3 * e_d
     v_assist = p[P_VA] * v_boost
-    assist_frac = _clamp((v_assist - v) / (v_assist - v_boost), 0.0, 1.0)
+    assist_frac = clamp((v_assist - v) / (v_assist - v_boost), 0.0, 1.0)
     ia_target = -p[P_IA] * assist_frac
 
     if s[S_INIT] == 0.0:
@@ -298,9 +290,9 @@ def practical_core(
         if not frozen:
             rate = -p[P_EST_W] * p[P_EST_W] * 0.5 * C * err
             rate = _project(theta, rate, th_lo, th_hi)
-            theta = _clamp(theta + dt * rate, th_lo, th_hi)
+            theta = clamp(theta + dt * rate, th_lo, th_hi)
     elif mode == MODE_TUNING:
-        theta = _clamp(theta + dt * s[S_THDOT], th_lo, th_hi)
+        theta = clamp(theta + dt * s[S_THDOT], th_lo, th_hi)
     s[S_THETA] = theta
 
     # ------------------------------------------------ reference derivatives (analytic)
@@ -315,7 +307,7 @@ def practical_core(
     c_ff = r * iqr * iqr + p_plan / 1.5
     disc = e_d * e_d - 4.0 * r * c_ff
     id_ff = 2.0 * c_ff / (e_d + math.sqrt(disc)) if disc > 0.0 else e_d / (2.0 * r)
-    id_ff = _clamp(id_ff, -i_max, i_max)
+    id_ff = clamp(id_ff, -i_max, i_max)
     ff = s[S_FF]
     ff_d = s[S_FFD]
     ff_dd = prefilter2_accel(ff, ff_d, id_ff, p[P_WFF])

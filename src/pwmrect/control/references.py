@@ -36,6 +36,16 @@ from ..params import check_positive, check_range
 
 
 @jit
+def clamp(v: float, lo: float, hi: float) -> float:
+    """``v`` limited to ``[lo, hi]`` (``lo <= hi``); NaN passes through."""
+    if v < lo:
+        return lo
+    if v > hi:
+        return hi
+    return v
+
+
+@jit
 def prefilter2_accel(y: float, yd: float, u: float, omega: float) -> float:
     """Second derivative ``y'' = w^2 (u - y) - 2 w y'`` of the critically damped prefilter."""
     return omega * omega * (u - y) - 2.0 * omega * yd
@@ -103,17 +113,8 @@ def trajectory_accel(
     float
         ``d^2 x*/dt^2`` [V^2/s^2], in ``[-A, A]``, held over the sample.
     """
-    v_des = braking_velocity(x - target, brake_fraction * accel, gain)
-    if v_des > xd_hi:
-        v_des = xd_hi
-    if v_des < xd_lo:
-        v_des = xd_lo
-    a = 4.0 * gain * (v_des - xd)
-    if a > accel:
-        a = accel
-    if a < -accel:
-        a = -accel
-    return a
+    v_des = clamp(braking_velocity(x - target, brake_fraction * accel, gain), xd_lo, xd_hi)
+    return clamp(4.0 * gain * (v_des - xd), -accel, accel)
 
 
 @jit
