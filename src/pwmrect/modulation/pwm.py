@@ -52,12 +52,13 @@ from .._jit import jit
 from ..errors import ParameterError
 from ..frames import TWO_PI_3
 from ..params import check_positive
+from .limits import ModulationKind
 
 FloatArray = NDArray[np.float64]
 
-#: modulator codes (same numbers as :class:`pwmrect.modulation.limits.ModulationKind`)
-SVPWM = 1
-SPWM = 2
+#: modulator codes (those of :class:`pwmrect.modulation.limits.ModulationKind`)
+SVPWM = int(ModulationKind.SVPWM)
+SPWM = int(ModulationKind.SPWM)
 
 #: size of the per-leg modulator memory (see :func:`new_memory`)
 MEM_PER_LEG = 5
@@ -273,11 +274,7 @@ def interval_events(
         gates0[3 + leg] = gl
         for h in range(n_halves):
             ta = t0 + h * half
-            if h == n_halves - 1:
-                tb = t_end
-                half_h = tb - ta
-            else:
-                half_h = half
+            half_h = t_end - ta if h == n_halves - 1 else half
             rising = (j0 + h) % 2 == 0
             fa = _f(kind, d_d, d_q, theta0, omega, t0, leg, ta, half_h, rising, ta)
             fb = _f(kind, d_d, d_q, theta0, omega, t0, leg, ta, half_h, rising, ta + half_h)
