@@ -43,8 +43,9 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .claims import analyse, build_claims, claims_markdown
+from .claims import Target, analyse, build_claims, claims_markdown, practical_targets
 from .errors import NotImplementedYet, SimulationDiverged
+from .params import PlantParams
 from .sim.result import Result
 
 __all__ = ["RUNS", "RunSpec", "golden_results", "regenerate_golden", "reproduce", "run_spec"]
@@ -155,7 +156,7 @@ class Outcome:
     analysis: dict[str, Any] | None
     wall: float
     t_end: float
-    plant: Any = None
+    plant: PlantParams
 
 
 def _scenario(spec: RunSpec) -> Any:
@@ -189,7 +190,8 @@ def run_spec(spec: RunSpec) -> Outcome:
             result = sc.run()
             status = "ok"
         except NotImplementedYet as exc:
-            return Outcome(spec, None, f"skipped: {exc}", None, time.perf_counter() - t0, t_end)
+            wall = time.perf_counter() - t0
+            return Outcome(spec, None, f"skipped: {exc}", None, wall, t_end, sc.plant)
         except SimulationDiverged as exc:
             status = f"diverged at t = {exc.time:.4g} s ({exc.state})"
             n_ok = int(round(exc.time / sc.options.ts)) - 1
@@ -228,11 +230,9 @@ def _figures(outcome: Outcome, run_dir: Path, pair: Outcome | None = None) -> li
         pp.save(pp.voltage_figure(res, title, zooms), run_dir / "voltage.png"),
     ]
     q_zoom = (1.7495, 1.76) if spec.mode == "paper" else (1.745, 1.77)
-    if res.t[-1] > q_zoom[0]:
-        files.append(pp.save(pp.reactive_figure(res, title, q_zoom), run_dir / "reactive.png"))
-    else:
-        files.append(pp.save(pp.reactive_figure(res, title, None), run_dir / "reactive.png"))
-    limit = float(outcome.plant.rating.current_peak) if outcome.plant is not None else 32.0
+    zoom = q_zoom if res.t[-1] > q_zoom[0] else None
+    files.append(pp.save(pp.reactive_figure(res, title, zoom), run_dir / "reactive.png"))
+    limit = outcome.plant.rating.current_peak
     files.append(pp.save(pp.actuation_figure(res, title, limit), run_dir / "actuation.png"))
     return files
 
@@ -304,7 +304,8 @@ def _report(
     claims_md: str,
     out_dir: Path,
     wall: float,
-    claims: Sequence[Any] = (),
+    claims: Sequence[Any],
+    targets: Sequence[Target],
 ) -> str:
     lines = [
         "# pwmrect reproduce: Alawode & El Ferik, adaptive backstepping DPC",
@@ -318,7 +319,7 @@ def _report(
         "plant, RK4, SVPWM linear limit, rating 10 kW / 32 A, start from the 539 V diode "
         "precharge. P and Q are physical (1.5 factor, amplitude-invariant Park).",
         "",
-        *_summary_lines(outcomes, claims),
+        *_summary_lines(outcomes, claims, targets),
         "## Runs",
         "",
         "| run | mode | status | peak abs(D) | peak abs(D), V_o >= 10 V | peak abs(i) [A] "
@@ -377,7 +378,7 @@ def _report(
             lines.append(f"- `{o.spec.id}`: {o.status}; no estimate after the load step.")
     for mode, path in r_figs.items():
         lines += ["", f"![R_est {mode}]({path.relative_to(out_dir).as_posix()})"]
-    lines += _targets_section(outcomes)
+    lines += _targets_section(targets)
     lines += _switching_section(outcomes)
     for mode, heading in (
         ("paper", "Paper mode figures"),
@@ -396,7 +397,9 @@ def _report(
     return "\n".join(lines) + "\n"
 
 
-def _summary_lines(outcomes: Sequence[Outcome], claims: Sequence[Any]) -> list[str]:
+def _summary_lines(
+    outcomes: Sequence[Outcome], claims: Sequence[Any], targets: Sequence[Target]
+) -> list[str]:
     """A few sentences computed from the measurements (nothing here is hand-written data)."""
     lines = ["## Summary", ""]
     if claims:
@@ -434,7 +437,6 @@ def _summary_lines(outcomes: Sequence[Outcome], claims: Sequence[Any]) -> list[s
             )
         else:
             lines.append(f"- Paper mode, adaptive law '{law}': {o.status}.")
-    targets = _targets(outcomes)
     if targets:
         failed = [t for t in targets if t.passed is False]
         unknown = [t for t in targets if t.passed is None]
@@ -454,12 +456,10 @@ def _summary_lines(outcomes: Sequence[Outcome], claims: Sequence[Any]) -> list[s
     return [*lines, ""]
 
 
-def _targets(outcomes: Sequence[Outcome]) -> list[Any]:
-    from .claims import practical_targets
-
-    out: list[Any] = []
+def _targets(outcomes: Sequence[Outcome]) -> list[Target]:
+    out: list[Target] = []
     for o in outcomes:
-        limit = float(o.plant.rating.current_peak) if o.plant is not None else 32.0
+        limit = o.plant.rating.current_peak
         if o.spec.mode == "practical":
             out += practical_targets(o.spec.id, o.analysis, current_limit=limit)
         elif o.spec.mode == "switching":
@@ -467,9 +467,8 @@ def _targets(outcomes: Sequence[Outcome]) -> list[Any]:
     return out
 
 
-def _targets_section(outcomes: Sequence[Outcome]) -> list[str]:
+def _targets_section(targets: Sequence[Target]) -> list[str]:
     """Issue 3's practical-mode targets (and issue 4's, within 20 %, on the switching plant)."""
-    targets = _targets(outcomes)
     if not targets:
         return []
     lines = [
@@ -610,14 +609,16 @@ def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: flo
     r_figs = {
         k: out_dir / v.relative_to(stage) for k, v in _resistance_figures(outcomes, fig_dir).items()
     }
-    plant = next((o.plant for o in outcomes if o.plant is not None), None)
-    if plant is None:
+    if outcomes:
+        plant = outcomes[0].plant
+    else:
         from .params import paper_plant
 
         plant = paper_plant()
     claims = build_claims(
         {o.spec.id: o.analysis for o in outcomes}, plant, {o.spec.id: o.status for o in outcomes}
     )
+    targets = _targets(outcomes)
     cmd = claims_markdown(claims)
     (stage / "claims.md").write_text(cmd, encoding="utf-8")
     write_json(stage / "claims.json", [c.to_dict() for c in claims])
@@ -625,11 +626,11 @@ def _write_all(outcomes: list[Outcome], stage: Path, out_dir: Path, t_start: flo
         stage / "summary.json",
         {
             "runs": {o.spec.id: {"status": o.status, "analysis": o.analysis} for o in outcomes},
-            "targets": [t.to_dict() for t in _targets(outcomes)],
+            "targets": [t.to_dict() for t in targets],
         },
     )
     wall = time.perf_counter() - t_start
-    report = _report(outcomes, figs, r_figs, cmd, out_dir, wall, claims)
+    report = _report(outcomes, figs, r_figs, cmd, out_dir, wall, claims, targets)
     (stage / "report.md").write_text(report, encoding="utf-8")
     return claims
 
