@@ -41,7 +41,7 @@ the circuit, ``sqrt(L C) = 6.3 ms``, is far longer, so the RK4 truncation error 
 relative). Diode turn-off (the current of a leg with both gates off reaching zero) and diode
 turn-on of an open leg (its floating pole voltage reaching a rail) are located inside a step by a
 bracketed Illinois iteration on the RK4 step length, to 1e-11 s. The measured error is in
-tests/test_switching.py (convergence against a reference at ``max_step`` / 16 and the located
+tests/test_switching.py (convergence against a reference at ``max_step`` / 40 and the located
 diode-bridge commutation instants).
 
 Modulator memory
