@@ -181,8 +181,9 @@ N_P = 30
     S_FFU,
     S_SIGQ,
     S_EIQ,
-) = range(32)
-N_S = 32
+    S_LNX,
+) = range(33)
+N_S = 33
 
 MODE_KNOWN_LOAD = 0
 MODE_OBSERVER = 1
@@ -275,18 +276,18 @@ def practical_core(
     theta = s[S_THETA]
     dhat = -ki * s[S_ETA]  # integral action = estimate of an unmodelled constant load power [W]
     rate = 0.0
+    y = math.log(x) if mode == MODE_OBSERVER else 0.0  # observer output ln x, kept in S_LNX
     if mode == MODE_OBSERVER and dt > 0.0:
         # observer of d(ln x)/dt = (2/C) (P_dc / x - theta) over the last interval: the regressor
         # of theta is the constant -2/C, so the error system is linear time-invariant
         # (docs/adaptive-design.md). P_dc / x = 1.5 (d_d i_d + d_q i_q) / v_dc with the commanded
         # (held) duty; trapezoid over both ends of the interval.
-        y_prev = math.log(s[S_V] * s[S_V])
         pdc_x = 0.75 * (
             (s[S_DD] * s[S_ID] + s[S_DQ] * s[S_IQ]) / s[S_V] + (s[S_DD] * i_d + s[S_DQ] * i_q) / v
         )
         ell = 2.0 * p[P_EST_Z] * p[P_EST_W]
-        s[S_XHAT] += dt * ((2.0 / C) * (pdc_x - theta) + ell * (y_prev - s[S_XHAT]))
-        err = math.log(x) - s[S_XHAT]
+        s[S_XHAT] += dt * ((2.0 / C) * (pdc_x - theta) + ell * (s[S_LNX] - s[S_XHAT]))
+        err = y - s[S_XHAT]
         if not frozen:
             rate = -p[P_EST_W] * p[P_EST_W] * 0.5 * C * err
             rate = _project(theta, rate, th_lo, th_hi)
@@ -420,6 +421,7 @@ def practical_core(
     s[S_ID] = i_d
     s[S_IQ] = i_q
     s[S_V] = v
+    s[S_LNX] = y
 
     out[0] = d_d
     out[1] = d_q
