@@ -122,7 +122,7 @@ def transition_time_bound(
     p = p_hi if v1 > v0 else p_lo
     x0, x1 = v0 * v0, v1 * v1
     if resistance is None:
-        return C * (x1 - x0) / (2.0 * p)
+        return energy_to_move(C, v0, v1) / p
     check_positive("resistance", resistance, "ohm")
     den = p - x1 / resistance
     if v1 > v0 and den <= 0.0:
