@@ -4,20 +4,18 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from ._canvas import agg_figure
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from .sim.result import Result
+    from ..sim.result import Result
 
 
 def overview(result: Result, title: str | None = None) -> Figure:
     """Four stacked panels: v_dc and v_dc*, Q and Q*, dq currents, duty magnitude."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig = agg_figure((8.0, 9.0))
+    axes = fig.subplots(4, 1, sharex=True)
     t = result.t
     axes[0].plot(t, result.v_dc_ref, "C0", label="$v_{dc}^*$")
     axes[0].plot(t, result.v_dc, "C1", label="$v_{dc}$")

@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._canvas import agg_figure
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -34,15 +36,6 @@ __all__ = [
     "save",
     "voltage_figure",
 ]
-
-
-def _figure(size: tuple[float, float] = (9.0, 4.8)) -> Figure:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=size)
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def _layout(fig: Figure) -> None:
@@ -82,13 +75,25 @@ def _inset(
     ax.indicate_inset_zoom(ins, edgecolor="0.5", alpha=0.6)
 
 
+def _zoom_insets(
+    ax: Axes,
+    t: np.ndarray,
+    series: Sequence[tuple[np.ndarray, str, str]],
+    zooms: Sequence[tuple[str, float, float]],
+) -> None:
+    """One inset per ``(label, t0, t1)`` zoom, side by side along the bottom of ``ax``."""
+    step = 0.9 / max(len(zooms), 1)
+    for j, (label, t0, t1) in enumerate(zooms):
+        _inset(ax, (0.06 + j * step, 0.08, step - 0.04, 0.42), t, series, (t0, t1), label)
+
+
 def voltage_figure(
     result: Result,
     title: str,
     zooms: Sequence[tuple[str, float, float]],
 ) -> Figure:
     """v_dc and v_dc* [V] over the run, with one inset per ``(label, t0, t1)`` zoom window."""
-    fig = _figure()
+    fig = agg_figure((9.0, 4.8))
     ax = fig.add_subplot(1, 1, 1)
     t = result.t
     marker = "o" if t.size < 200 else None  # a short (diverged) trace: show its samples
@@ -102,12 +107,7 @@ def voltage_figure(
     top = max(float(np.max(result.v_dc_ref)), float(finite.max()) if finite.size else 0.0)
     ax.set_ylim(0.0, 1.15 * top)
     ax.legend(loc="upper right", fontsize=8)
-    n = max(len(zooms), 1)
-    width = 0.9 / n - 0.04
-    for j, (label, t0, t1) in enumerate(zooms):
-        bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
-        series = [(result.v_dc_ref, "C0", "ref"), (result.v_dc, "C1", "v")]
-        _inset(ax, bounds, t, series, (t0, t1), label)
+    _zoom_insets(ax, t, [(result.v_dc_ref, "C0", "ref"), (result.v_dc, "C1", "v")], zooms)
     _layout(fig)
     return fig
 
@@ -119,7 +119,7 @@ def overlay_figure(
 ) -> Figure:
     """v_dc of several runs (e.g. averaged and switching plant) over v_dc*, with zoom insets,
     and their physical Q over Q* below."""
-    fig = _figure((9.0, 7.0))
+    fig = agg_figure((9.0, 7.0))
     ax = fig.add_subplot(2, 1, 1)
     axq = fig.add_subplot(2, 1, 2, sharex=ax)
     first = runs[0][1]
@@ -139,23 +139,19 @@ def overlay_figure(
     axq.set_xlabel("t [s]")
     axq.grid(True, alpha=0.3)
     axq.legend(loc="upper left", fontsize=7)
-    n = max(len(zooms), 1)
-    width = 0.9 / n - 0.04
-    for j, (label, t0, t1) in enumerate(zooms):
-        bounds = (0.06 + j * (0.9 / n), 0.08, width, 0.42)
-        series = [(first.v_dc_ref, "k", "ref")]
-        series += [
-            (np.interp(t, res.t, res.v_dc), styles[i % len(styles)], name)
-            for i, (name, res) in enumerate(runs)
-        ]
-        _inset(ax, bounds, t, series, (t0, t1), label)
+    series = [(first.v_dc_ref, "k", "ref")]
+    series += [
+        (np.interp(t, res.t, res.v_dc), styles[i % len(styles)], name)
+        for i, (name, res) in enumerate(runs)
+    ]
+    _zoom_insets(ax, t, series, zooms)
     _layout(fig)
     return fig
 
 
 def reactive_figure(result: Result, title: str, zoom: tuple[float, float] | None) -> Figure:
     """Physical Q and Q* [kvar] with an inset at ``zoom = (t0, t1)``."""
-    fig = _figure((9.0, 4.0))
+    fig = agg_figure((9.0, 4.0))
     ax = fig.add_subplot(1, 1, 1)
     t = result.t
     ax.plot(t, result.q_ref / 1e3, "C0", lw=1.2, label="$Q^*$")
@@ -180,13 +176,11 @@ def resistance_figure(
 ) -> Figure:
     """R_est of each ``(label, result)`` and the true load R [ohm]; values outside ``ylim`` are
     clipped by the axis (the text of the report gives them)."""
-    fig = _figure((9.0, 4.0))
+    fig = agg_figure((9.0, 4.0))
     ax = fig.add_subplot(1, 1, 1)
-    drawn_true = False
+    if runs:
+        ax.plot(runs[0][1].t, runs[0][1].r_load, "k", lw=1.4, label="$R_l$ (true)")
     for j, (label, res) in enumerate(runs):
-        if not drawn_true:
-            ax.plot(res.t, res.r_load, "k", lw=1.4, label="$R_l$ (true)")
-            drawn_true = True
         if "r_est" in res.internals:
             ax.plot(
                 res.t, res.internals["r_est"], f"C{j + 1}", lw=1.0, label=f"$R_{{est}}$ {label}"
@@ -204,7 +198,7 @@ def resistance_figure(
 
 def actuation_figure(result: Result, title: str, current_limit: float) -> Figure:
     """|D_dq| commanded and |i_dq| [A] (log scales) with the SVPWM limit and the rating."""
-    fig = _figure((9.0, 5.0))
+    fig = agg_figure((9.0, 5.0))
     ax1 = fig.add_subplot(2, 1, 1)
     ax2 = fig.add_subplot(2, 1, 2, sharex=ax1)
     t = result.t

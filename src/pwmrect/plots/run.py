@@ -10,6 +10,8 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ._canvas import agg_figure
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -20,11 +22,7 @@ __all__ = ["run_figures", "save_run_figures"]
 
 
 def _figure(title: str | None, ylabel: str) -> tuple[Figure, Axes]:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 3.6))
-    FigureCanvasAgg(fig)
+    fig = agg_figure((8.0, 3.6))
     ax = fig.add_subplot(1, 1, 1)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(ylabel)

@@ -7,19 +7,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._canvas import agg_figure
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from ..sim.result import Result
-
-
-def _pyplot():  # type: ignore[no-untyped-def]
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def overlay(
@@ -47,11 +40,9 @@ def overlay(
     matplotlib.figure.Figure
         Rows: v_dc [V], Q [kvar], i_d and i_q [A], and the switching-minus-averaged v_dc [V].
     """
-    plt = _pyplot()
     spans: list[tuple[float, float] | None] = [None, *zooms]
-    fig, axes = plt.subplots(
-        4, len(spans), figsize=(8 + 4 * len(zooms), 10), sharex="col", squeeze=False
-    )
+    fig = agg_figure((8.0 + 4 * len(zooms), 10.0))
+    axes = fig.subplots(4, len(spans), sharex="col", squeeze=False)
     a, s = averaged_result, switching_result
     w = s.waveforms
     n = min(a.t.size, s.t.size)
@@ -117,8 +108,8 @@ def waveform_window(
     a = t[0] if t0 is None else t0
     b = t[-1] if t1 is None else t1
     sel = (t >= a) & (t <= b)
-    plt = _pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    fig = agg_figure((9.0, 8.0))
+    axes = fig.subplots(3, 1, sharex=True)
     ts = t[sel] * 1e3
     for name, color in (("i_a", "C0"), ("i_b", "C1"), ("i_c", "C2")):
         axes[0].plot(ts, w[name][sel], color, lw=0.8, label=name)
