@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from pwmrect.reproduce import GOLDEN_RUNS, golden_columns, golden_results
+from pwmrect.sim.result import Result
 
 DATA = Path(__file__).parent / "data"
 RTOL = 1e-9
@@ -34,16 +35,16 @@ def _read(path: Path) -> tuple[str, dict[str, np.ndarray]]:
 
 
 @pytest.fixture(scope="module")
-def fresh() -> dict[str, dict[str, np.ndarray]]:
-    return {name: golden_columns(res) for name, res in golden_results().items()}
+def fresh() -> dict[str, Result]:
+    return golden_results()
 
 
 @pytest.mark.parametrize("name", GOLDEN_RUNS)
-def test_golden_trace(name: str, fresh: dict[str, dict[str, np.ndarray]]) -> None:
+def test_golden_trace(name: str, fresh: dict[str, Result]) -> None:
     path = DATA / f"golden_paper_{name}.csv"
     provenance, golden = _read(path)
     assert provenance.startswith("# provenance: python -m pwmrect.reproduce --regenerate-golden")
-    now = fresh[name]
+    now = golden_columns(fresh[name])
     assert list(golden) == list(now), "columns changed: regenerate the golden files"
     assert golden["t"].size == now["t"].size == 301
     for col, ref in golden.items():
@@ -51,9 +52,8 @@ def test_golden_trace(name: str, fresh: dict[str, dict[str, np.ndarray]]) -> Non
         np.testing.assert_allclose(now[col], ref, rtol=RTOL, atol=floor, err_msg=col)
 
 
-def test_golden_runs_are_deterministic() -> None:
-    a = golden_results()
-    b = golden_results()
+def test_golden_runs_are_deterministic(fresh: dict[str, Result]) -> None:
+    a, b = fresh, golden_results()
     for name in GOLDEN_RUNS:
         np.testing.assert_array_equal(a[name].v_dc, b[name].v_dc)
         np.testing.assert_array_equal(a[name].d_d_command, b[name].d_d_command)

@@ -331,8 +331,16 @@ def test_claims_on_paper_mode_alone(paper_bsc_run) -> None:  # type: ignore[no-u
     assert step.measured_paper is not None and step.measured_paper < 0.002
     assert step.verdict.startswith("artifact of backward-difference feed-forward")
     assert by_id["bsc_start_overshoot"].verdict == "not reproduced"
+    assert by_id["bsc_start_settling"].verdict == "not reproduced"
     for c in claims:
-        assert c.verdict in ("reproduced", "not reproduced") or c.verdict.startswith("artifact of")
+        # nothing is measured on the runs that are absent, and the reason says why
+        assert c.measured_practical is None and c.practical_matches is None
+        if c.paper_run == "paper-bsc":
+            assert c.measured_paper is not None
+            assert "(practical run: skipped: not yet)" in c.reason or c.id == "operating_power"
+        else:
+            assert c.measured_paper is None and c.verdict == "not reproduced"
+            assert "(paper run: not run)" in c.reason
     text = claims_markdown(claims)
     assert "| claim |" in text and "bsc_step_settling" in text
 
