@@ -268,14 +268,13 @@ def analyse(
         d = tr.to_dict()
         d["complete"] = complete
         out["transients"][tr.name] = d
-    out["peak_duty"] = float(np.max(result.duty_magnitude))
-    out["t_peak_duty"] = float(result.t[int(np.argmax(result.duty_magnitude))])
+    duty, current = result.duty_magnitude, result.current_magnitude
+    out["peak_duty"] = float(np.max(duty))
+    out["t_peak_duty"] = float(result.t[int(np.argmax(duty))])
     vo_ok = result.v_dc >= 10.0
-    out["peak_duty_vo_above_10v"] = (
-        float(np.max(result.duty_magnitude[vo_ok])) if vo_ok.any() else math.nan
-    )
-    out["peak_current"] = float(np.max(result.current_magnitude))
-    out["t_peak_current"] = float(result.t[int(np.argmax(result.current_magnitude))])
+    out["peak_duty_vo_above_10v"] = float(np.max(duty[vo_ok])) if vo_ok.any() else math.nan
+    out["peak_current"] = float(np.max(current))
+    out["t_peak_current"] = float(result.t[int(np.argmax(current))])
     out["saturated_samples"] = result.saturated_count
     steps = [t for t, cause in ev if cause == "vdc_ref"]
     if steps and steps[0] - 0.05 >= 0.0 and steps[0] <= t_last:
