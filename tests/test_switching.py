@@ -308,10 +308,12 @@ def test_recording_options() -> None:
 def test_practical_controllers_meet_the_targets_on_the_switching_plant(preset: str) -> None:
     """Issue 4: the practical controllers, unchanged, on the switched circuit in the paper's
     scenarios (full 2.5 s), meet issue 3's targets within 20 % (v_dc on the carrier-period
-    average, see metrics.carrier_averaged), and never leave the current and duty limits."""
+    average, see metrics.carrier_averaged), and never leave the current and duty limits.
+    The targets are those of ``pwmrect reproduce`` (claims.practical_targets, slack 1.2)."""
     from dataclasses import replace
 
-    from pwmrect.metrics import carrier_averaged, practical_targets
+    from pwmrect.claims import analyse, practical_targets
+    from pwmrect.metrics import carrier_averaged
     from pwmrect.scenario import Scenario
 
     sc = Scenario.load(preset)
@@ -324,10 +326,16 @@ def test_practical_controllers_meet_the_targets_on_the_switching_plant(preset: s
         sc.initial,
         switching_options=SwitchingOptions(record="all"),
     )
-    targets = practical_targets(carrier_averaged(res), factor=1.2)
-    expected = {"start.settling_1v / bound", "ref_step.settling_1v", "q_step.settling_2pct"}
-    assert expected <= set(targets)
-    failed = {k: v for k, v in targets.items() if not v["ok"]}
+    analysis = analyse(carrier_averaged(res), plant=sc.plant)
+    targets = practical_targets(
+        preset, analysis, slack=1.2, current_limit=sc.plant.rating.current_peak
+    )
+    names = {t.name for t in targets}
+    assert {"start-up +-1 V / physical bound", "1000 -> 800 V back within +-1 V"} <= names
+    assert {"Q step settled to 2 %", "steady-state abs(v_dc error)"} <= names
+    if preset != "practical-bsc":
+        assert {"load step back within +-0.1 V", "R_est within 2 % after the load step"} <= names
+    failed = [t for t in targets if t.passed is not True]
     assert not failed, failed
     assert res.saturated_count == 0
     assert float(np.max(res.current_magnitude)) <= 1.2 * PLANT.rating.current_peak
