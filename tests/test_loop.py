@@ -93,6 +93,14 @@ def test_divergence_names_time_and_state() -> None:
     assert f"t = {k * ts:.6g} s" in msg
     assert f"state {err.state} = " in msg
     assert isinstance(err, Exception) and "diverged" in msg
+    # the partial trace: every sample before the divergence, identical to a run that stops there
+    part = err.partial
+    assert part is not None and part.t.size == k
+    assert part.t[-1] == pytest.approx((k - 1) * ts, abs=1e-12)
+    short = simulate(PLANT, ctrl, REFS, SimOptions(t_end=(k - 1) * ts, ts=ts, integrator="euler"))
+    np.testing.assert_array_equal(part.v_dc, short.v_dc)
+    np.testing.assert_array_equal(part.i_d, short.i_d)
+    np.testing.assert_array_equal(part.d_d, short.d_d)
 
 
 def test_divergence_of_paper_bsc_on_the_correct_plant() -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class PwmrectError(Exception):
     """Base of every error pwmrect reports to a user (one line, no traceback)."""
@@ -33,12 +35,16 @@ class ScenarioError(PwmrectError):
 
 
 class SimulationDiverged(PwmrectError):
-    """The simulated state left the physical domain (non-finite, or v_dc <= 0)."""
+    """The simulated state left the physical domain (non-finite, or v_dc <= 0).
 
-    def __init__(self, time: float, state: str, value: float) -> None:
+    ``partial`` is the Result recorded up to the last sample before the divergence (or None).
+    """
+
+    def __init__(self, time: float, state: str, value: float, partial: Any = None) -> None:
         self.time = time
         self.state = state
         self.value = value
+        self.partial = partial
         super().__init__(
             f"simulation diverged at t = {time:.6g} s: state {state} = {value:.6g}; "
             "check the controller gains, the references and the actuator limits"

@@ -194,13 +194,7 @@ def run_spec(spec: RunSpec) -> Outcome:
             return Outcome(spec, None, f"skipped: {exc}", None, wall, t_end, sc.plant)
         except SimulationDiverged as exc:
             status = f"diverged at t = {exc.time:.4g} s ({exc.state})"
-            n_ok = int(round(exc.time / sc.options.ts)) - 1
-            if n_ok >= 2:
-                short = replace(sc, options=replace(sc.options, t_end=n_ok * sc.options.ts))
-                try:
-                    result = short.run()
-                except SimulationDiverged:
-                    result = None
+            result = exc.partial if exc.partial is not None and exc.partial.t.size >= 3 else None
     analysis = analyse(result, t_end, sc.plant) if result is not None else None
     if analysis is not None and result is not None and result.waveforms:
         from .metrics import switching_report

@@ -95,7 +95,8 @@ def simulate(
     Raises
     ------
     SimulationDiverged
-        When a state becomes non-finite, exceeds 1e12 in magnitude, or v_dc <= 0.
+        When a state becomes non-finite, exceeds 1e12 in magnitude, or v_dc <= 0; its
+        ``partial`` attribute holds the trace up to the last sample before the divergence.
     """
     environment = environment or Environment(
         load_resistance=StepProfile.constant(params.load.resistance, "load.resistance")
@@ -156,18 +157,15 @@ def simulate(
         fine,
         fine_count,
     )
-    if status == loop.DIVERGED:
-        t_fail = k_fail * ts
-        raise SimulationDiverged(t_fail, state_names[i_fail], float(x_fail))
-
-    t = np.arange(n + 1, dtype=np.float64) * ts
-    internals = {name: out_ctrl[:, 2 + j] for j, name in enumerate(controller.internal_names)}
+    rows = n + 1 if status != loop.DIVERGED else k_fail  # rows 0..k_fail-1 were recorded
+    t = np.arange(rows, dtype=np.float64) * ts
+    internals = {name: out_ctrl[:rows, 2 + j] for j, name in enumerate(controller.internal_names)}
     meta: dict[str, Any] = {
         "pwmrect_version": __version__,
         "plant": _params_dict(params),
         "options": asdict(options),
         "controller": controller.describe(),
-        "saturated_samples": int(np.count_nonzero(out_sat)),
+        "saturated_samples": int(np.count_nonzero(out_sat[:rows])),
     }
     if metadata:
         meta.update(metadata)
@@ -176,24 +174,26 @@ def simulate(
         waveforms = switching.waveforms_from_buffer(fine, fine_count)
     result = Result(
         t=t,
-        i_d=out_meas[:, 0],
-        i_q=out_meas[:, 1],
-        v_dc=out_meas[:, 2],
-        v_dc_ref=ref[:, 0],
-        q_ref=ref[:, 1],
-        e_d=e_amp,
-        e_q=np.zeros(n + 1),
-        omega=omega,
-        r_load=r_load,
-        d_d=out_duty[:, 0],
-        d_q=out_duty[:, 1],
-        d_d_command=out_ctrl[:, 0],
-        d_q_command=out_ctrl[:, 1],
-        saturated=out_sat,
+        i_d=out_meas[:rows, 0],
+        i_q=out_meas[:rows, 1],
+        v_dc=out_meas[:rows, 2],
+        v_dc_ref=ref[:rows, 0],
+        q_ref=ref[:rows, 1],
+        e_d=e_amp[:rows],
+        e_q=np.zeros(rows),
+        omega=omega[:rows],
+        r_load=r_load[:rows],
+        d_d=out_duty[:rows, 0],
+        d_q=out_duty[:rows, 1],
+        d_d_command=out_ctrl[:rows, 0],
+        d_q_command=out_ctrl[:rows, 1],
+        saturated=out_sat[:rows],
         internals=internals,
         metadata=meta,
         waveforms=waveforms,
     )
+    if status == loop.DIVERGED:
+        raise SimulationDiverged(k_fail * ts, state_names[i_fail], float(x_fail), partial=result)
     if result.saturated_count:
         warnings.warn(
             f"modulator limit ({options.modulation}) clipped the duty at "
